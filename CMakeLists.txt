@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(bcg VERSION 0.1.0 DESCRIPTION "Ballistocardiography toolkit" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(BCG_WERROR "Treat warnings as errors" OFF)
+option(BCG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BCG_BUILD_TESTS "Build the tests" ON)
+option(BCG_BUILD_BENCHMARKS "Build the benchmarks in tests/bench" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(BCG_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(BCG_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Every dependency is a Debian 12 package; nothing is downloaded.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# edflib (libedf-dev) ships only a header and a static library.
+find_path(EDFLIB_INCLUDE_DIR edflib.h REQUIRED)
+find_library(EDFLIB_LIBRARY NAMES libedf.a edf REQUIRED)
+add_library(edflib::edflib STATIC IMPORTED)
+set_target_properties(edflib::edflib PROPERTIES
+  IMPORTED_LOCATION ${EDFLIB_LIBRARY}
+  INTERFACE_INCLUDE_DIRECTORIES ${EDFLIB_INCLUDE_DIR})
+
+add_subdirectory(acquisition)
+add_subdirectory(dsp)
+add_subdirectory(model)
+add_subdirectory(compare)
+add_subdirectory(tools)
+
+if(BCG_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

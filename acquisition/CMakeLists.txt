@@ -1,0 +1,10 @@
+# The error type every stage shares (header only).
+add_library(bcg_error INTERFACE)
+target_include_directories(bcg_error INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+file(GLOB BCG_ACQUISITION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(bcg_acquisition ${BCG_ACQUISITION_SOURCES})
+target_include_directories(bcg_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(bcg_acquisition PUBLIC bcg_error
+  PRIVATE PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib)

@@ -1,0 +1,135 @@
+// acquisition: read a recording file into named, calibrated channels.
+//
+//   bcg::acquisition::Recording rec = bcg::acquisition::read("night.mat");
+//   const auto& acc = rec.channel("acc_y");          // by name, alias or 1-based index
+//   auto a = bcg::acquisition::to_acceleration(acc); // volts -> m/s^2, clipping marked
+//
+// Formats, chosen by content first and extension second:
+//   - CSV/TSV with a header row (delimiter sniffed; a time column gives the rate);
+//   - LabChart text export (Interval=, ChannelTitle=, UnitName=, Range= lines; blocks);
+//   - LabChart "Export MATLAB" files and plain MAT files (libmatio);
+//   - WAV, FLAC and every other format libsndfile reads;
+//   - EDF and EDF+ (edflib).
+// Every failure is a bcg::Error naming the file, the line or offset, what was
+// found and what was expected. Files are only ever opened for reading.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bcg/error.hpp"
+
+namespace bcg::acquisition {
+
+/// Standard gravity [m/s^2], for g -> m/s^2.
+inline constexpr double standard_gravity = 9.80665;
+
+/// One signal: samples at a fixed rate, in a unit.
+struct Channel {
+  std::string name;                  ///< as written in the file
+  std::vector<std::string> aliases;  ///< other names it answers to ("acc_y" for "acc_y_V")
+  std::string unit;                  ///< "V", "mV", "g", "m/s^2", "mmHg", ...; empty when unknown
+  double rate_hz = 0.0;
+  std::vector<double> samples;       ///< NaN where the file has no value
+  /// The recording range in `unit`, when the file states it (LabChart Range=,
+  /// rangemin/rangemax, EDF physical min/max). Samples at the range are clipped.
+  std::optional<double> range_min, range_max;
+  /// First sample of each recording block (LabChart blocks, EDF+D records):
+  /// the signal is not continuous across a block start. Always starts with 0.
+  std::vector<std::size_t> block_starts{0};
+
+  bool answers_to(std::string_view query) const;
+  double duration_s() const { return rate_hz > 0 ? double(samples.size()) / rate_hz : 0.0; }
+  std::size_t nan_count() const;
+};
+
+/// A comment the operator typed during the recording.
+struct Comment {
+  double time_s = 0.0;   ///< from the start of the recording
+  std::string channel;   ///< empty when it applies to all channels
+  std::string text;
+};
+
+/// What the file says about the session, when it says it.
+struct Metadata {
+  std::optional<std::string> start_time;          ///< ISO 8601, as the file gives it
+  std::optional<double> subject_mass_kg;
+  std::optional<double> sensitivity_mV_per_g;     ///< accelerometer sensitivity
+  std::vector<Comment> comments;
+  std::map<std::string, std::string> other;       ///< further file-specific facts
+};
+
+struct Recording {
+  std::filesystem::path source;
+  std::string format;  ///< "csv", "labchart-text", "labchart-mat", "mat", "sound/WAV", "edf", ...
+  std::vector<Channel> channels;
+  Metadata metadata;
+
+  /// The channel named `query` (its name or an alias), or, when no channel has
+  /// that name and `query` is a number, the channel at that 1-based index
+  /// (LabChart's numbering). Throws a usage Error listing the channels otherwise.
+  const Channel& channel(std::string_view query) const;
+  /// The longest channel's duration.
+  double duration_s() const;
+};
+
+/// Choices for files that do not say everything themselves.
+struct ReadOptions {
+  std::optional<double> fs_hz;             ///< rate when the file has none (--fs)
+  std::vector<std::string> channel_names;  ///< names for unnamed channels (--channels)
+  std::string format;                      ///< force a reader: csv, labchart-text, mat, sound, edf
+  /// Unit of a time column whose header names none ("t", "time"): "s" unless
+  /// set ("ms", --time-unit).
+  std::string time_unit;
+  /// An irregular time column (a step off the median by more than 1 %) is
+  /// refused; with this set, every channel is interpolated linearly onto a
+  /// regular grid at the mean rate instead (--resample-irregular).
+  bool resample_irregular = false;
+};
+
+/// Reads `path` with the reader its content (then its extension) calls for.
+Recording read(const std::filesystem::path& path, const ReadOptions& options = {});
+
+/// How an accelerometer's output becomes acceleration. Defaults: the paper's
+/// Kionix sensor, 1000 mV/g within +-2 g.
+struct CalibrationConfig {
+  double sensitivity_mV_per_g = 1000.0;
+  /// Output at 0 g in the channel's unit (V or mV). Unset: the channel's
+  /// median, right for an axis that is horizontal on a bed at rest.
+  std::optional<double> zero_g_offset;
+  double range_g = 2.0;  ///< the sensor's range; samples at or beyond it are clipped
+};
+
+/// A channel turned into acceleration.
+struct Acceleration {
+  std::vector<double> samples;        ///< m/s^2 when calibrated, else the channel's own unit
+  std::string unit;                   ///< "m/s^2", or the channel's own (possibly empty)
+  bool calibrated = false;            ///< false: unknown unit, processed as it is
+  std::vector<std::uint8_t> clipped;  ///< 1 where the sample is at the sensor's or file's range
+  double clipped_fraction = 0.0;
+  double rate_hz = 0.0;
+};
+
+/// Volts (or mV) to m/s^2 with the sensitivity, g to m/s^2, m/s^2 as it is;
+/// any other unit is kept and `calibrated` is false.
+Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& config = {});
+
+/// 1 where a sample sits at the channel's stated range; without one, where it
+/// is in a flat run (at least 5 ms and 3 samples) at the channel's extreme
+/// values, the mark a saturated amplifier leaves.
+std::vector<std::uint8_t> clipped_samples(const Channel& channel);
+
+/// Fraction of clipped samples, as clipped_samples() defines them.
+double clipped_fraction(const Channel& channel);
+
+/// The unit a name's suffix carries (`acc_y_V` -> {"acc_y", "V"}); the
+/// known suffixes are _V, _mV, _uV, _g, _m_s2, _mmHg. None: {name, ""}.
+std::pair<std::string, std::string> split_unit_suffix(std::string_view name);
+
+}  // namespace bcg::acquisition

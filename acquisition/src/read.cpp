@@ -1,0 +1,98 @@
+// acquisition::read: pick the reader from the file's first bytes, then its extension.
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include "readers.hpp"
+
+namespace bcg::acquisition {
+namespace {
+
+std::string lowercase(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+std::string first_bytes(const std::filesystem::path& path, std::size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(n, '\0');
+  in.read(head.data(), std::streamsize(n));
+  head.resize(std::size_t(in.gcount()));
+  return head;
+}
+
+bool starts_with(std::string_view s, std::string_view prefix) {
+  return s.size() >= prefix.size() && s.substr(0, prefix.size()) == prefix;
+}
+
+// EDF's header starts with the version "0" padded to 8 bytes, then ASCII.
+bool looks_like_edf(std::string_view head) {
+  if (head.size() < 256 || !starts_with(head, "0       ")) return false;
+  return std::all_of(head.begin(), head.begin() + 256,
+                     [](unsigned char c) { return c >= 32 && c < 127; });
+}
+
+bool looks_like_sound(std::string_view head) {
+  static const std::string_view magics[] = {"RIFF", "RIFX", "RF64", "fLaC", "OggS", "FORM",
+                                            ".snd", "dns.", "caff", "wvpk", "MThd"};
+  for (auto m : magics)
+    if (starts_with(head, m)) return true;
+  return false;
+}
+
+bool looks_like_text(std::string_view head) {
+  return std::none_of(head.begin(), head.end(), [](char c) { return c == '\0'; });
+}
+
+enum class Format { delimited, labchart_text, mat, sound, edf };
+
+Format format_by_name(const std::string& name) {
+  if (name == "csv" || name == "tsv" || name == "delimited") return Format::delimited;
+  if (name == "labchart-text" || name == "labchart") return Format::labchart_text;
+  if (name == "mat") return Format::mat;
+  if (name == "sound" || name == "wav" || name == "flac") return Format::sound;
+  if (name == "edf") return Format::edf;
+  fail_usage("--format", "'" + name + "'", "one of csv, labchart-text, mat, sound, edf");
+}
+
+Format detect(const std::filesystem::path& path, std::string_view head) {
+  if (starts_with(head, "MATLAB") || starts_with(head, "\x89HDF")) return Format::mat;
+  if (looks_like_edf(head)) return Format::edf;
+  if (looks_like_sound(head)) return Format::sound;
+  const std::string ext = lowercase(path.extension().string());
+  if (looks_like_text(head)) {
+    if (detail::looks_like_labchart_text(head)) return Format::labchart_text;
+    return Format::delimited;
+  }
+  if (ext == ".mat") return Format::mat;
+  if (ext == ".edf" || ext == ".bdf") return Format::edf;
+  // Headerless or rarer audio formats: libsndfile knows them best.
+  return Format::sound;
+}
+
+}  // namespace
+
+Recording read(const std::filesystem::path& path, const ReadOptions& options) {
+  if (options.fs_hz && !(*options.fs_hz > 0 && std::isfinite(*options.fs_hz)))
+    fail_usage("--fs", std::to_string(*options.fs_hz), "a positive sample rate in Hz");
+  // load_file gives the clear message for a missing, empty or unreadable file.
+  const std::string head = first_bytes(path, 4096);
+  if (head.empty()) (void)detail::load_file(path);
+
+  const Format format = options.format.empty() ? detect(path, head) : format_by_name(options.format);
+  Recording recording;
+  switch (format) {
+    case Format::delimited: recording = detail::read_delimited(path, options); break;
+    case Format::labchart_text: recording = detail::read_labchart_text(path, options); break;
+    case Format::mat: recording = detail::read_mat(path, options); break;
+    case Format::sound: recording = detail::read_sound(path, options); break;
+    case Format::edf: recording = detail::read_edf(path, options); break;
+  }
+  recording.source = path;
+  detail::check_recording(recording);
+  return recording;
+}
+
+}  // namespace bcg::acquisition

@@ -1,0 +1,44 @@
+// The readers behind acquisition::read, and what they share. Internal.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bcg/acquisition.hpp"
+
+namespace bcg::acquisition::detail {
+
+// One reader per format family; each fills source and format, names every
+// channel, and throws bcg::Error naming the file and the line or offset.
+Recording read_delimited(const std::filesystem::path& path, const ReadOptions& options);      // delimited.cpp
+Recording read_labchart_text(const std::filesystem::path& path, const ReadOptions& options);  // labchart_text.cpp
+Recording read_mat(const std::filesystem::path& path, const ReadOptions& options);            // mat.cpp
+Recording read_sound(const std::filesystem::path& path, const ReadOptions& options);          // sound.cpp
+Recording read_edf(const std::filesystem::path& path, const ReadOptions& options);            // edf.cpp
+
+/// True when the first bytes of a text file are a LabChart text export's header.
+bool looks_like_labchart_text(std::string_view head);
+
+/// The whole file as bytes. Throws for a missing, unreadable or empty file, or a directory.
+std::string load_file(const std::filesystem::path& path);
+
+/// "file:line" (line 1-based; 0 leaves it out).
+std::string where(const std::filesystem::path& path, std::size_t line = 0);
+
+/// The sample rate a column of times in seconds implies: 1 / median step.
+/// Throws when times do not increase, or a step departs from the median by
+/// more than 1 % (a gap or jitter); `first_line` numbers the first time's line.
+double rate_from_times(const std::vector<double>& times_s, const std::filesystem::path& path,
+                       std::size_t first_line);
+
+/// Gives the channel the alias its unit suffix implies, and that unit when the
+/// channel has none yet.
+void name_channel(Channel& channel, std::string_view name);
+
+/// Checks what every reader must deliver: at least one channel, each with
+/// samples, a positive finite rate and a unique name. Throws otherwise.
+void check_recording(const Recording& recording);
+
+}  // namespace bcg::acquisition::detail

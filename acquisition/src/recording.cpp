@@ -1,0 +1,163 @@
+// Channel lookup, unit suffixes, calibration to acceleration, clipping.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <numeric>
+
+#include "bcg/acquisition.hpp"
+
+namespace bcg::acquisition {
+
+bool Channel::answers_to(std::string_view query) const {
+  if (name == query) return true;
+  return std::find(aliases.begin(), aliases.end(), query) != aliases.end();
+}
+
+std::size_t Channel::nan_count() const {
+  return std::size_t(std::count_if(samples.begin(), samples.end(),
+                                   [](double x) { return std::isnan(x); }));
+}
+
+const Channel& Recording::channel(std::string_view query) const {
+  for (const auto& c : channels)
+    if (c.answers_to(query)) return c;
+  std::size_t index = 0;
+  const char* end = query.data() + query.size();
+  auto [ptr, ec] = std::from_chars(query.data(), end, index);
+  if (ec == std::errc() && ptr == end && index >= 1 && index <= channels.size())
+    return channels[index - 1];
+  std::string names;
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    if (i) names += ", ";
+    names += std::to_string(i + 1) + " '" + channels[i].name + "'";
+  }
+  fail_usage(source.string(), "no channel '" + std::string(query) + "'",
+             "one of the channels " + names);
+}
+
+double Recording::duration_s() const {
+  double longest = 0.0;
+  for (const auto& c : channels) longest = std::max(longest, c.duration_s());
+  return longest;
+}
+
+std::pair<std::string, std::string> split_unit_suffix(std::string_view name) {
+  // Longest suffix first, so "_mV" is not read as "_V".
+  static const std::pair<std::string_view, std::string_view> suffixes[] = {
+      {"_mmHg", "mmHg"}, {"_m_s2", "m/s^2"}, {"_mV", "mV"}, {"_uV", "uV"}, {"_V", "V"}, {"_g", "g"}};
+  for (const auto& [suffix, unit] : suffixes) {
+    if (name.size() > suffix.size() && name.substr(name.size() - suffix.size()) == suffix)
+      return {std::string(name.substr(0, name.size() - suffix.size())), std::string(unit)};
+  }
+  return {std::string(name), ""};
+}
+
+namespace {
+
+double median_of(std::vector<double> values) {
+  std::erase_if(values, [](double x) { return !std::isfinite(x); });
+  if (values.empty()) return 0.0;
+  auto mid = values.begin() + std::ptrdiff_t(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+
+// Scale from the channel's unit to m/s^2 per volt-like unit, given mV/g.
+std::optional<double> volts_per_unit(const std::string& unit) {
+  if (unit == "V") return 1.0;
+  if (unit == "mV") return 1e-3;
+  if (unit == "uV" || unit == "\xC2\xB5V") return 1e-6;
+  return std::nullopt;
+}
+
+bool is_g(const std::string& unit) { return unit == "g" || unit == "G"; }
+bool is_m_s2(const std::string& unit) {
+  return unit == "m/s^2" || unit == "m/s2" || unit == "m/s\xC2\xB2" || unit == "m_s2";
+}
+
+void mark_range(const std::vector<double>& x, double lo, double hi, std::vector<std::uint8_t>& mask) {
+  // Within 0.1 % of the span of the limit counts as at the limit: a digitiser
+  // reports its full-scale code, which a unit conversion may round.
+  const double tol = 1e-3 * (hi - lo);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (x[i] >= hi - tol || x[i] <= lo + tol) mask[i] = 1;
+}
+
+double fraction_set(const std::vector<std::uint8_t>& mask) {
+  if (mask.empty()) return 0.0;
+  return double(std::accumulate(mask.begin(), mask.end(), std::size_t(0))) / double(mask.size());
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> clipped_samples(const Channel& channel) {
+  const auto& x = channel.samples;
+  std::vector<std::uint8_t> mask(x.size(), 0);
+  if (x.empty()) return mask;
+  if (channel.range_min && channel.range_max && *channel.range_max > *channel.range_min) {
+    mark_range(x, *channel.range_min, *channel.range_max, mask);
+    return mask;
+  }
+  double lo = INFINITY, hi = -INFINITY;
+  for (double v : x)
+    if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  if (!(hi > lo)) return mask;  // flat or empty: nothing to call clipped
+  const std::size_t min_run =
+      std::max<std::size_t>(3, std::size_t(std::lround(0.005 * channel.rate_hz)));
+  for (std::size_t i = 0; i < x.size();) {
+    if (x[i] != lo && x[i] != hi) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < x.size() && x[j] == x[i]) ++j;
+    if (j - i >= min_run) std::fill(mask.begin() + std::ptrdiff_t(i), mask.begin() + std::ptrdiff_t(j), 1);
+    i = j;
+  }
+  return mask;
+}
+
+double clipped_fraction(const Channel& channel) { return fraction_set(clipped_samples(channel)); }
+
+Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& config) {
+  if (!(config.sensitivity_mV_per_g > 0) || !std::isfinite(config.sensitivity_mV_per_g))
+    fail_usage("calibration.sensitivity_mV_per_g", std::to_string(config.sensitivity_mV_per_g),
+               "a positive number of mV per g");
+  if (!(config.range_g > 0) || !std::isfinite(config.range_g))
+    fail_usage("calibration.range_g", std::to_string(config.range_g), "a positive range in g");
+
+  Acceleration out;
+  out.rate_hz = channel.rate_hz;
+  out.clipped = clipped_samples(channel);
+  const auto& x = channel.samples;
+  out.samples.resize(x.size());
+
+  if (auto volts = volts_per_unit(channel.unit)) {
+    const double offset = config.zero_g_offset ? *config.zero_g_offset : median_of(x);
+    const double g_per_unit = *volts * 1000.0 / config.sensitivity_mV_per_g;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      out.samples[i] = (x[i] - offset) * g_per_unit * standard_gravity;
+    out.unit = "m/s^2";
+    out.calibrated = true;
+  } else if (is_g(channel.unit) || is_m_s2(channel.unit)) {
+    const double scale = is_g(channel.unit) ? standard_gravity : 1.0;
+    for (std::size_t i = 0; i < x.size(); ++i) out.samples[i] = x[i] * scale;
+    out.unit = "m/s^2";
+    out.calibrated = true;
+  } else {
+    out.samples = x;
+    out.unit = channel.unit;
+  }
+
+  if (out.calibrated) {
+    // The sensor saturates at +-range_g about its zero-g output.
+    const double limit = config.range_g * standard_gravity;
+    std::vector<std::uint8_t> sensor(x.size(), 0);
+    mark_range(out.samples, -limit, limit, sensor);
+    for (std::size_t i = 0; i < x.size(); ++i) out.clipped[i] |= sensor[i];
+  }
+  out.clipped_fraction = fraction_set(out.clipped);
+  return out;
+}
+
+}  // namespace bcg::acquisition

@@ -1,0 +1,24 @@
+include(GoogleTest)
+
+# One test program per module file: tests/test_<module>.cpp.
+file(GLOB BCG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(source ${BCG_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source} support.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${PROJECT_SOURCE_DIR}/acquisition/src ${PROJECT_SOURCE_DIR}/dsp/src
+    ${PROJECT_SOURCE_DIR}/model/src ${PROJECT_SOURCE_DIR}/compare/src)
+  target_link_libraries(${name} PRIVATE bcg_acquisition bcg_dsp bcg_model bcg_compare
+    GTest::gtest GTest::gmock GTest::gtest_main nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus
+    PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib PkgConfig::FFTW3)
+  target_compile_definitions(${name} PRIVATE
+    BCG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    BCG_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+    BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
+  add_dependencies(${name} bcg)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+
+if(BCG_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,56 @@
+// bcg: the command-line front of the toolkit. Each subcommand lives in its
+// own file; this one maps errors to one line on stderr and an exit code
+// (1: bad data, 2: wrong usage).
+#include <algorithm>
+#include <cstdio>
+#include <utility>
+#include <vector>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.hpp"
+
+namespace bcg::tools {
+namespace {
+std::vector<std::pair<int, CommandAdder>>& registry() {
+  static std::vector<std::pair<int, CommandAdder>> commands;
+  return commands;
+}
+}  // namespace
+
+bool register_command(int rank, CommandAdder adder) {
+  registry().emplace_back(rank, adder);
+  return true;
+}
+
+void add_registered_commands(CLI::App& root) {
+  auto commands = registry();
+  std::stable_sort(commands.begin(), commands.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [rank, adder] : commands) adder(root);
+}
+}  // namespace bcg::tools
+
+int main(int argc, char** argv) {
+  CLI::App app{"bcg: ballistocardiography toolkit (after Guidoboni et al. 2019)", "bcg"};
+  app.set_version_flag("--version", "bcg " BCG_VERSION);
+  app.require_subcommand(1);
+  bcg::tools::add_registered_commands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const bcg::Error& e) {
+    std::fprintf(stderr, "bcg: %s\n", e.what());
+    return e.exit_code();
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "bcg: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bcg: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
