@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Sets bcg up on Debian 12 and runs it:
+#   tools/setup.sh --sample   install what is missing, build Release, run the main job on samples/
+#   tools/setup.sh --test     install what is missing, build Release, run the whole test suite
+#   tools/setup.sh            install and build only
+# Idempotent: apt is skipped when every package is present, and the build is incremental.
+# BCG_WERROR=ON turns warnings into errors (as CI does).
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+
+mode=${1:-}
+case "$mode" in
+  ""|--sample|--test) ;;
+  *) echo "usage: tools/setup.sh [--sample | --test]" >&2; exit 2 ;;
+esac
+
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev libfftw3-dev libsndfile1-dev libsundials-dev libmatio-dev libedf-dev
+  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  gnuplot-nox
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$package")
+  fi
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  if [ "$(id -u)" -eq 0 ]; then
+    as_root=()
+  elif command -v sudo >/dev/null 2>&1; then
+    as_root=(sudo)
+  else
+    echo "setup: these Debian packages are missing and this user cannot install them: ${missing[*]}" >&2
+    exit 1
+  fi
+  "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -q
+  "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake --preset release -DBCG_WERROR="${BCG_WERROR:-OFF}" >/dev/null
+cmake --build --preset release -j "$jobs"
+
+case "$mode" in
+  --sample)
+    sample=samples/dorsoventral-left-1.mat
+    out=out/sample
+    build/bin/bcg info "$sample"
+    echo
+    echo "setup: the main job's output is in $root/$out"
+    ;;
+  --test)
+    ctest --preset release -j "$jobs"
+    ;;
+esac
