@@ -31,6 +31,8 @@ struct RecordingOptions {
   std::string channels;  // comma-separated names for unnamed channels
   std::optional<double> fs_hz;
   std::string format;
+  std::string time_unit;
+  bool resample_irregular = false;
 
   void add_to(CLI::App& command);
   acquisition::ReadOptions read_options() const;
