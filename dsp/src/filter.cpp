@@ -1,0 +1,289 @@
+#include "bcg/dsp/filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "bcg/error.hpp"
+#include "fft.hpp"
+#include "filter_internal.hpp"
+
+namespace bcg::dsp {
+namespace {
+
+using Complex = std::complex<double>;
+
+std::string number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
+
+void check_config(double fs_hz, const BandpassConfig& config) {
+  if (!(fs_hz > 0) || !std::isfinite(fs_hz))
+    fail_usage("sample rate", number(fs_hz) + " Hz", "a positive rate");
+  if (config.order < 1 || config.order > 20)
+    fail_usage("dsp.filter_order", std::to_string(config.order), "an order from 1 to 20");
+  if (!(config.low_hz > 0))
+    fail_usage("dsp.low_hz", number(config.low_hz) + " Hz", "a lower edge above 0 Hz");
+  if (!(config.high_hz > config.low_hz))
+    fail_usage("dsp.high_hz", number(config.high_hz) + " Hz",
+               "an upper edge above the lower edge of " + number(config.low_hz) + " Hz");
+  if (!(config.high_hz < fs_hz / 2))
+    fail_data("sample rate", number(fs_hz) + " Hz, too low for the " + number(config.high_hz) + " Hz band edge",
+              "a rate above " + number(2 * config.high_hz) + " Hz (twice the upper edge)");
+}
+
+bool is_real(Complex z) { return z.imag() == 0.0; }
+
+// scipy's _cplxreal: one of each conjugate pair (positive imaginary part,
+// sorted by real part) followed by the real values, sorted.
+std::vector<Complex> complex_then_real(const std::vector<Complex>& values) {
+  std::vector<Complex> complex_part, real_part;
+  const double tol = 100 * std::numeric_limits<double>::epsilon();
+  for (Complex v : values) {
+    if (std::abs(v.imag()) <= tol * std::abs(v)) real_part.emplace_back(v.real(), 0.0);
+    else if (v.imag() > 0) complex_part.push_back(v);
+  }
+  auto by_real = [](Complex a, Complex b) { return a.real() < b.real(); };
+  std::stable_sort(complex_part.begin(), complex_part.end(), by_real);
+  std::stable_sort(real_part.begin(), real_part.end(), by_real);
+  complex_part.insert(complex_part.end(), real_part.begin(), real_part.end());
+  return complex_part;
+}
+
+enum class Which { real, complex, any };
+
+// scipy's _nearest_real_complex_idx.
+std::size_t nearest(const std::vector<Complex>& from, Complex to, Which which) {
+  std::size_t best = from.size();
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    if (which == Which::real && !is_real(from[i])) continue;
+    if (which == Which::complex && is_real(from[i])) continue;
+    if (best == from.size() || std::abs(from[i] - to) < std::abs(from[best] - to)) best = i;
+  }
+  return best;
+}
+
+std::size_t worst_pole(const std::vector<Complex>& poles, bool real_only = false) {
+  std::size_t best = poles.size();
+  for (std::size_t i = 0; i < poles.size(); ++i) {
+    if (real_only && !is_real(poles[i])) continue;
+    if (best == poles.size() ||
+        std::abs(1 - std::abs(poles[i])) < std::abs(1 - std::abs(poles[best])))
+      best = i;
+  }
+  return best;
+}
+
+Complex take(std::vector<Complex>& values, std::size_t index) {
+  const Complex v = values[index];
+  values.erase(values.begin() + static_cast<std::ptrdiff_t>(index));
+  return v;
+}
+
+// A section from up to two zeros and poles (a missing one sits at the origin).
+Section section_from(std::vector<Complex> zeros, std::vector<Complex> poles) {
+  zeros.resize(2, 0.0);
+  poles.resize(2, 0.0);
+  return {1.0, -(zeros[0] + zeros[1]).real(), (zeros[0] * zeros[1]).real(),
+          1.0, -(poles[0] + poles[1]).real(), (poles[0] * poles[1]).real()};
+}
+
+// scipy's zpk2sos with pairing='nearest' for a digital filter: the pole
+// closest to the unit circle first, paired with its nearest zero; sections
+// filled from the last so that those poles end up last.
+std::vector<Section> zpk_to_sos(std::vector<Complex> z, std::vector<Complex> p, double k) {
+  if (z.size() < p.size()) z.resize(p.size(), 0.0);
+  if (p.size() < z.size()) p.resize(z.size(), 0.0);
+  const std::size_t n_sections = (p.size() + 1) / 2;
+  if (p.size() % 2 == 1) {
+    p.push_back(0.0);
+    z.push_back(0.0);
+  }
+  z = complex_then_real(z);
+  p = complex_then_real(p);
+  auto count_real = [](const std::vector<Complex>& v) {
+    return std::count_if(v.begin(), v.end(), is_real);
+  };
+  std::vector<Section> sos(n_sections);
+  for (std::size_t si = n_sections; si-- > 0;) {
+    const Complex p1 = take(p, worst_pole(p));
+    if (is_real(p1) && count_real(p) == 0) {
+      const Complex z1 = take(z, nearest(z, p1, Which::real));
+      sos[si] = section_from({z1}, {p1});
+    } else if (p.size() + 1 == z.size() && !is_real(p1) && count_real(p) == 1 && count_real(z) == 1) {
+      const Complex z1 = take(z, nearest(z, p1, Which::complex));
+      sos[si] = section_from({z1, std::conj(z1)}, {p1, std::conj(p1)});
+    } else {
+      const Complex p2 = is_real(p1) ? take(p, worst_pole(p, true)) : std::conj(p1);
+      if (z.empty()) {
+        sos[si] = section_from({}, {p1, p2});
+        continue;
+      }
+      const Complex z1 = take(z, nearest(z, p1, Which::any));
+      if (!is_real(z1)) {
+        sos[si] = section_from({z1, std::conj(z1)}, {p1, p2});
+      } else if (!z.empty()) {
+        const Complex z2 = take(z, nearest(z, p1, Which::real));
+        sos[si] = section_from({z1, z2}, {p1, p2});
+      } else {
+        sos[si] = section_from({z1}, {p1, p2});
+      }
+    }
+  }
+  for (int i = 0; i < 3; ++i) sos[0][static_cast<std::size_t>(i)] *= k;
+  return sos;
+}
+
+// Transposed direct form II, scipy's sosfilt; `state` is updated.
+void filter_in_place(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state,
+                     double* x, std::size_t n) {
+  const std::size_t sections = sos.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    double v = x[i];
+    for (std::size_t s = 0; s < sections; ++s) {
+      const Section& c = sos[s];
+      auto& z = state[s];
+      const double y = c[0] * v + z[0];
+      z[0] = c[1] * v - c[4] * y + z[1];
+      z[1] = c[2] * v - c[5] * y;
+      v = y;
+    }
+    x[i] = v;
+  }
+}
+
+void check_finite(std::span<const double> x) {
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x[i]))
+      fail_data("sample " + std::to_string(i), "a value that is not a finite number",
+                "finite samples to filter (fill or cut gaps first)");
+}
+
+}  // namespace
+
+std::vector<Section> design_bandpass(double fs_hz, const BandpassConfig& config) {
+  check_config(fs_hz, config);
+  const int n = config.order;
+  // Analog Butterworth prototype (buttap): poles on the unit circle's left half.
+  std::vector<Complex> prototype;
+  for (int m = -n + 1; m < n; m += 2)
+    prototype.push_back(-std::exp(Complex(0, std::numbers::pi * m / (2.0 * n))));
+  // Pre-warp the edges for the bilinear transform at fs = 2 (normalised by Nyquist).
+  const double fs = 2.0;
+  const double w_low = 2 * fs * std::tan(std::numbers::pi * (2 * config.low_hz / fs_hz) / fs);
+  const double w_high = 2 * fs * std::tan(std::numbers::pi * (2 * config.high_hz / fs_hz) / fs);
+  const double bandwidth = w_high - w_low;
+  const double centre = std::sqrt(w_low * w_high);
+  // Low-pass to band-pass (lp2bp_zpk): each pole splits in two; n zeros at s = 0.
+  std::vector<Complex> poles;
+  for (Complex p : prototype) poles.push_back(p * bandwidth / 2.0 + std::sqrt(std::pow(p * bandwidth / 2.0, 2) - centre * centre));
+  for (Complex p : prototype) poles.push_back(p * bandwidth / 2.0 - std::sqrt(std::pow(p * bandwidth / 2.0, 2) - centre * centre));
+  double gain = std::pow(bandwidth, n);
+  // Bilinear transform (bilinear_zpk): s = 0 -> z = 1, s = inf -> z = -1.
+  const double fs2 = 2 * fs;
+  std::vector<Complex> zeros(static_cast<std::size_t>(n), Complex(1.0, 0.0));
+  zeros.insert(zeros.end(), static_cast<std::size_t>(n), Complex(-1.0, 0.0));
+  Complex denominator = 1.0, numerator = std::pow(Complex(fs2), n);
+  std::vector<Complex> digital_poles;
+  for (Complex p : poles) {
+    digital_poles.push_back((fs2 + p) / (fs2 - p));
+    denominator *= fs2 - p;
+  }
+  gain *= (numerator / denominator).real();
+  return zpk_to_sos(zeros, digital_poles, gain);
+}
+
+std::vector<std::array<double, 2>> steady_state_initial(const std::vector<Section>& sos) {
+  // lfilter_zi for each section, scaled by the DC gain of the sections before it.
+  std::vector<std::array<double, 2>> zi(sos.size());
+  double scale = 1.0;
+  for (std::size_t s = 0; s < sos.size(); ++s) {
+    const Section& c = sos[s];
+    const double b0 = c[0] / c[3], b1 = c[1] / c[3], b2 = c[2] / c[3];
+    const double a1 = c[4] / c[3], a2 = c[5] / c[3];
+    const double r0 = b1 - a1 * b0, r1 = b2 - a2 * b0;
+    const double z0 = (r0 + r1) / (1 + a1 + a2);
+    zi[s] = {scale * z0, scale * (r1 - a2 * z0)};
+    scale *= (c[0] + c[1] + c[2]) / (c[3] + c[4] + c[5]);
+  }
+  return zi;
+}
+
+namespace detail {
+
+void bandpass_in_place(std::vector<double>& x, double fs_hz, const BandpassConfig& config) {
+  const auto sos = design_bandpass(fs_hz, config);
+  if (!config.zero_phase) {
+    std::vector<std::array<double, 2>> state(sos.size(), {0.0, 0.0});
+    filter_in_place(sos, state, x.data(), x.size());
+    return;
+  }
+  // sosfiltfilt: odd extension of 3 x (2 x sections + 1) samples each side,
+  // each pass started from the steady state for its first sample.
+  std::size_t taps = 2 * sos.size() + 1;
+  const auto zero_b2 = std::count_if(sos.begin(), sos.end(), [](const Section& c) { return c[2] == 0; });
+  const auto zero_a2 = std::count_if(sos.begin(), sos.end(), [](const Section& c) { return c[5] == 0; });
+  taps -= static_cast<std::size_t>(std::min(zero_b2, zero_a2));
+  const std::size_t pad = 3 * taps;
+  const std::size_t n = x.size();
+  if (n <= pad)
+    fail_data("signal of " + std::to_string(n) + " samples",
+              "too few samples for a zero-phase filter of order " + std::to_string(config.order),
+              "more than " + std::to_string(pad) + " samples (the sosfiltfilt pad)");
+  std::vector<double> ext(n + 2 * pad);
+  for (std::size_t i = 0; i < pad; ++i) ext[i] = 2 * x[0] - x[pad - i];
+  std::copy(x.begin(), x.end(), ext.begin() + static_cast<std::ptrdiff_t>(pad));
+  for (std::size_t i = 0; i < pad; ++i) ext[pad + n + i] = 2 * x[n - 1] - x[n - 2 - i];
+  x.clear();
+  x.shrink_to_fit();
+  const auto zi = steady_state_initial(sos);
+  auto scaled = [&](double by) {
+    auto state = zi;
+    for (auto& s : state) s = {s[0] * by, s[1] * by};
+    return state;
+  };
+  auto state = scaled(ext.front());
+  filter_in_place(sos, state, ext.data(), ext.size());
+  std::reverse(ext.begin(), ext.end());
+  state = scaled(ext.front());
+  filter_in_place(sos, state, ext.data(), ext.size());
+  std::reverse(ext.begin(), ext.end());
+  ext.erase(ext.begin() + static_cast<std::ptrdiff_t>(pad + n), ext.end());
+  ext.erase(ext.begin(), ext.begin() + static_cast<std::ptrdiff_t>(pad));
+  x = std::move(ext);
+}
+
+}  // namespace detail
+
+std::vector<double> bandpass(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
+  check_config(fs_hz, config);
+  check_finite(x);
+  std::vector<double> y(x.begin(), x.end());
+  detail::bandpass_in_place(y, fs_hz, config);
+  return y;
+}
+
+std::vector<double> bandpass_periodic(std::span<const double> one_period, double fs_hz,
+                                      const BandpassConfig& config) {
+  const auto sos = design_bandpass(fs_hz, config);
+  check_finite(one_period);
+  const std::size_t n = one_period.size();
+  if (n < 2) fail_data("periodic signal", std::to_string(n) + " samples", "at least 2 samples in a period");
+  std::vector<Complex> spectrum = detail::real_forward(one_period);
+  for (std::size_t k = 0; k < spectrum.size(); ++k) {
+    const Complex z_inv = std::exp(Complex(0, -2 * std::numbers::pi * double(k) / double(n)));
+    Complex h = 1.0;
+    for (const Section& c : sos)
+      h *= (c[0] + c[1] * z_inv + c[2] * z_inv * z_inv) / (c[3] + c[4] * z_inv + c[5] * z_inv * z_inv);
+    spectrum[k] *= config.zero_phase ? Complex(std::norm(h), 0.0) : h;
+  }
+  return detail::real_inverse(spectrum, n);
+}
+
+}  // namespace bcg::dsp
