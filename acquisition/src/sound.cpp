@@ -1,9 +1,321 @@
+// WAV, FLAC and the other formats libsndfile reads.
+//
+// Samples come as double through sf_readf_double. For integer encodings
+// (PCM, u-law, A-law, ADPCM, FLAC, ALAC) libsndfile divides by the full-scale
+// code, so samples lie in [-1, 1) and the unit is unknown unless a --channels
+// name carries one; full scale is then stated as the channel's range so that
+// clipped_samples() marks samples that hit it. Float encodings are returned as
+// stored and have no range.
+//
+// A file shorter than its header says is refused. libsndfile itself shrinks
+// the data length to what the file holds and reads on without a word (it only
+// logs "should be ..."), so the header's claim is read here from the container.
+// A recording cut short is usually an interrupted copy; analysing its first
+// part as if it were the whole would be silent data loss, and the message
+// names both counts so the user can decide to repair the header knowingly.
+#include <sndfile.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <optional>
+
 #include "readers.hpp"
 
 namespace bcg::acquisition::detail {
+namespace {
 
-Recording read_sound(const std::filesystem::path& path, const ReadOptions&) {
-  fail_data(path.string(), "a format this build cannot read yet", "another format");
+struct SndfileCloser {
+  void operator()(SNDFILE* file) const { sf_close(file); }
+};
+using SndfileHandle = std::unique_ptr<SNDFILE, SndfileCloser>;
+
+// Encodings whose samples are integer codes, normalised by libsndfile to [-1, 1).
+bool is_integer_encoding(int format) {
+  switch (format & SF_FORMAT_SUBMASK) {
+    case SF_FORMAT_FLOAT:
+    case SF_FORMAT_DOUBLE:
+    case SF_FORMAT_VORBIS:
+    case SF_FORMAT_OPUS:
+    case SF_FORMAT_MPEG_LAYER_I:
+    case SF_FORMAT_MPEG_LAYER_II:
+    case SF_FORMAT_MPEG_LAYER_III:
+      return false;
+    default:
+      return true;
+  }
+}
+
+// Bytes one sample takes in the file for uncompressed encodings; 0 otherwise.
+unsigned bytes_per_sample(int format) {
+  switch (format & SF_FORMAT_SUBMASK) {
+    case SF_FORMAT_PCM_S8:
+    case SF_FORMAT_PCM_U8:
+    case SF_FORMAT_ULAW:
+    case SF_FORMAT_ALAW: return 1;
+    case SF_FORMAT_PCM_16: return 2;
+    case SF_FORMAT_PCM_24: return 3;
+    case SF_FORMAT_PCM_32:
+    case SF_FORMAT_FLOAT: return 4;
+    case SF_FORMAT_DOUBLE: return 8;
+    default: return 0;
+  }
+}
+
+std::string format_name(int format, int command) {
+  SF_FORMAT_INFO info{};
+  info.format = format;
+  if (sf_command(nullptr, command, &info, sizeof info) != 0 || !info.name) return {};
+  return info.name;
+}
+
+// "sound/WAV", "sound/FLAC", ...: the container's usual file extension.
+std::string format_label(int format) {
+  SF_FORMAT_INFO info{};
+  info.format = format & SF_FORMAT_TYPEMASK;
+  std::string extension;
+  if (sf_command(nullptr, SFC_GET_FORMAT_INFO, &info, sizeof info) == 0 && info.extension)
+    extension = info.extension;
+  if (extension.empty()) extension = "unknown";
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return char(std::toupper(c)); });
+  return "sound/" + extension;
+}
+
+// Where the sample data start and how many bytes the header says they take.
+struct DataClaim {
+  std::uint64_t offset = 0;
+  std::uint64_t bytes = 0;
+};
+
+std::uint64_t unpack(const unsigned char* p, int n, bool big_endian) {
+  std::uint64_t value = 0;
+  for (int i = 0; i < n; ++i) value |= std::uint64_t(p[big_endian ? i : n - 1 - i]) << (8 * (n - 1 - i));
+  return value;
+}
+
+// The data length the container's header states, for the containers that state
+// one (RIFF/RIFX/RF64 WAV, AIFF/AIFC, Sun/NeXT AU). Nothing when the header
+// leaves it open (0 or 0xFFFFFFFF: written while streaming) or is unreadable:
+// libsndfile has then already judged the file.
+std::optional<DataClaim> header_data_claim(const std::filesystem::path& path, std::uint64_t file_size) {
+  std::ifstream in(path, std::ios::binary);
+  std::array<unsigned char, 44> head{};
+  in.read(reinterpret_cast<char*>(head.data()), head.size());
+  const auto got = std::uint64_t(in.gcount());
+  if (got < 12) return std::nullopt;
+  const auto id = [&](const unsigned char* p, const char* tag) { return std::memcmp(p, tag, 4) == 0; };
+  constexpr std::uint64_t unknown32 = 0xFFFFFFFFu;
+
+  if (id(head.data(), ".snd") || id(head.data(), "dns.")) {
+    const bool big = id(head.data(), ".snd");
+    if (got < 12) return std::nullopt;
+    const auto offset = unpack(head.data() + 4, 4, big), bytes = unpack(head.data() + 8, 4, big);
+    if (bytes == 0 || bytes == unknown32) return std::nullopt;
+    return DataClaim{offset, bytes};
+  }
+
+  const bool riff = id(head.data(), "RIFF"), rifx = id(head.data(), "RIFX"), rf64 = id(head.data(), "RF64");
+  const bool aiff = id(head.data(), "FORM") && (id(head.data() + 8, "AIFF") || id(head.data() + 8, "AIFC"));
+  if (!riff && !rifx && !rf64 && !aiff) return std::nullopt;
+  const bool big = rifx || aiff;
+
+  std::optional<std::uint64_t> ds64_data_bytes;
+  std::uint64_t pos = 12;
+  for (int chunks = 0; chunks < 10000 && pos + 8 <= file_size; ++chunks) {
+    std::array<unsigned char, 16> chunk{};
+    in.clear();
+    in.seekg(std::streamoff(pos));
+    in.read(reinterpret_cast<char*>(chunk.data()), chunk.size());
+    const auto chunk_got = std::uint64_t(in.gcount());
+    if (chunk_got < 8) return std::nullopt;
+    const std::uint64_t size = unpack(chunk.data() + 4, 4, big);
+    if (rf64 && id(chunk.data(), "ds64")) {
+      // ds64: 64-bit RIFF size, then the 64-bit data size.
+      std::array<unsigned char, 8> data_size{};
+      in.clear();
+      in.seekg(std::streamoff(pos + 16));
+      in.read(reinterpret_cast<char*>(data_size.data()), data_size.size());
+      if (in.gcount() == 8) ds64_data_bytes = unpack(data_size.data(), 8, false);
+    } else if (!aiff && id(chunk.data(), "data")) {
+      const std::uint64_t bytes = (rf64 && size == unknown32 && ds64_data_bytes) ? *ds64_data_bytes : size;
+      if (bytes == 0 || bytes == unknown32) return std::nullopt;
+      return DataClaim{pos + 8, bytes};
+    } else if (aiff && id(chunk.data(), "SSND")) {
+      if (chunk_got < 12 || size < 8) return std::nullopt;
+      const std::uint64_t skip = unpack(chunk.data() + 8, 4, true);  // SSND "offset" field
+      if (size - 8 < skip) return std::nullopt;
+      return DataClaim{pos + 16 + skip, size - 8 - skip};
+    }
+    pos += 8 + size + (size & 1);  // chunks are padded to an even length
+  }
+  return std::nullopt;
+}
+
+// ISO 8601 from a Broadcast WAV origination date and time ("yyyy-mm-dd",
+// "hh:mm:ss"; EBU Tech 3285 allows '-', '_', ':', ' ' or '.' as separators).
+std::optional<std::string> broadcast_start_time(SNDFILE* file) {
+  SF_BROADCAST_INFO bext{};
+  if (sf_command(file, SFC_GET_BROADCAST_INFO, &bext, sizeof bext) != SF_TRUE) return std::nullopt;
+  std::string date(bext.origination_date, strnlen(bext.origination_date, sizeof bext.origination_date));
+  std::string time(bext.origination_time, strnlen(bext.origination_time, sizeof bext.origination_time));
+  const auto digits_at = [](const std::string& s, std::initializer_list<std::size_t> positions) {
+    return std::all_of(positions.begin(), positions.end(),
+                       [&](std::size_t i) { return i < s.size() && std::isdigit((unsigned char)s[i]); });
+  };
+  if (date.size() != 10 || !digits_at(date, {0, 1, 2, 3, 5, 6, 8, 9})) return std::nullopt;
+  date[4] = date[7] = '-';
+  std::string iso = date;
+  if (time.size() == 8 && digits_at(time, {0, 1, 3, 4, 6, 7})) {
+    time[2] = time[5] = ':';
+    iso += "T" + time;
+  }
+  return iso;
+}
+
+bool starts_with_iso_date(const std::string& s) {
+  if (s.size() < 10 || s[4] != '-' || s[7] != '-') return false;
+  for (std::size_t i : {0, 1, 2, 3, 5, 6, 8, 9})
+    if (!std::isdigit((unsigned char)s[i])) return false;
+  return true;
+}
+
+void read_metadata(SNDFILE* file, int format, Metadata& metadata) {
+  static const std::pair<int, const char*> strings[] = {
+      {SF_STR_TITLE, "title"},     {SF_STR_COMMENT, "comment"},   {SF_STR_DATE, "date"},
+      {SF_STR_SOFTWARE, "software"}, {SF_STR_ARTIST, "artist"},   {SF_STR_COPYRIGHT, "copyright"},
+      {SF_STR_ALBUM, "album"},     {SF_STR_LICENSE, "license"},   {SF_STR_GENRE, "genre"},
+      {SF_STR_TRACKNUMBER, "tracknumber"}};
+  for (const auto& [type, key] : strings)
+    if (const char* value = sf_get_string(file, type); value && *value) metadata.other[key] = value;
+
+  if (auto start = broadcast_start_time(file))
+    metadata.start_time = *start;
+  else if (auto date = metadata.other.find("date");
+           date != metadata.other.end() && starts_with_iso_date(date->second))
+    metadata.start_time = date->second;
+
+  if (auto container = format_name(format & SF_FORMAT_TYPEMASK, SFC_GET_FORMAT_INFO); !container.empty())
+    metadata.other["container"] = container;
+  if (auto encoding = format_name(format & SF_FORMAT_SUBMASK, SFC_GET_FORMAT_INFO); !encoding.empty())
+    metadata.other["encoding"] = encoding;
+  if (is_integer_encoding(format))
+    metadata.other["sample_scale"] = "integer codes divided by full scale: samples in [-1, 1)";
+}
+
+// A long recording's sample vectors are written once, front to back. Mapping
+// them with 2 MiB pages where the kernel allows it (transparent huge pages in
+// "madvise" mode) spares a page fault every 4 KiB, which is most of the cost
+// of reading a long file on a virtual machine. A hint only: failure is harmless.
+void advise_huge_pages(const std::vector<double>& samples) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t huge_page = std::uintptr_t(2) << 20;
+  const auto first = reinterpret_cast<std::uintptr_t>(samples.data());
+  const std::uintptr_t begin = (first + huge_page - 1) & ~(huge_page - 1);
+  const std::uintptr_t end = (first + samples.capacity() * sizeof(double)) & ~(huge_page - 1);
+  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)samples;
+#endif
+}
+
+std::string frames_text(std::uint64_t frames) { return std::to_string(frames) + " frames"; }
+
+}  // namespace
+
+Recording read_sound(const std::filesystem::path& path, const ReadOptions& options) {
+  std::error_code ec;
+  const std::uint64_t file_size = std::filesystem::file_size(path, ec);
+  if (ec) (void)load_file(path);  // the clear message for a missing or unreadable file
+
+  SF_INFO info{};
+  SndfileHandle file(sf_open(path.c_str(), SFM_READ, &info));
+  if (!file)
+    fail_data(path.string(), std::string("a file libsndfile cannot read as sound (") + sf_strerror(nullptr) + ")",
+              "a WAV, FLAC or other sound file, or a CSV, LabChart, MAT or EDF recording");
+  if (info.channels <= 0 || info.samplerate <= 0)
+    fail_data(path.string(),
+              std::to_string(info.channels) + " channels at " + std::to_string(info.samplerate) + " Hz",
+              "at least one channel and a positive sample rate");
+  const auto channels = std::size_t(info.channels);
+  if (options.fs_hz && *options.fs_hz != double(info.samplerate))
+    fail_usage("--fs " + std::to_string(*options.fs_hz),
+               "a rate for a file that states its own, " + std::to_string(info.samplerate) + " Hz",
+               "no --fs for this file (or the rate it states)");
+  if (!options.channel_names.empty() && options.channel_names.size() != channels)
+    fail_usage("--channels", std::to_string(options.channel_names.size()) + " names",
+               std::to_string(channels) + " names, one per channel of " + path.string());
+
+  // The header's claim, whichever of libsndfile's count and the container's is larger.
+  const unsigned sample_bytes = bytes_per_sample(info.format);
+  const auto claim = header_data_claim(path, file_size);
+  std::uint64_t claimed_frames = info.frames > 0 && info.frames != SF_COUNT_MAX ? std::uint64_t(info.frames) : 0;
+  if (claim && sample_bytes) claimed_frames = std::max(claimed_frames, claim->bytes / (sample_bytes * channels));
+
+  // The header never sizes the allocation alone: an uncompressed file holds
+  // at most file_size / frame bytes; compressed ones start at a byte a frame
+  // and grow with what is actually decoded.
+  const std::uint64_t frames_file_can_hold = file_size / (channels * std::max(1u, sample_bytes));
+  const std::uint64_t reserve_frames = std::min(claimed_frames, frames_file_can_hold);
+
+  Recording recording;
+  recording.format = format_label(info.format);
+  recording.channels.resize(channels);
+  for (std::size_t c = 0; c < channels; ++c) {
+    auto& channel = recording.channels[c];
+    channel.rate_hz = double(info.samplerate);
+    channel.samples.reserve(std::size_t(reserve_frames));
+    advise_huge_pages(channel.samples);
+    if (is_integer_encoding(info.format)) channel.range_min = -1.0, channel.range_max = 1.0;
+    name_channel(channel, options.channel_names.empty() ? "channel_" + std::to_string(c + 1)
+                                                        : options.channel_names[c]);
+  }
+
+  // Chunks of about 64 k samples: large enough to amortise the calls, small
+  // enough to stay in cache while deinterleaving.
+  const std::size_t chunk_frames = std::max<std::size_t>(1, (std::size_t(1) << 16) / channels);
+  std::vector<double> interleaved(chunk_frames * channels);
+  std::size_t frames_read = 0;
+  for (;;) {
+    const sf_count_t got = sf_readf_double(file.get(), interleaved.data(), sf_count_t(chunk_frames));
+    if (got <= 0) break;
+    const auto n = std::size_t(got);
+    for (std::size_t c = 0; c < channels; ++c) {
+      auto& samples = recording.channels[c].samples;
+      samples.resize(frames_read + n);
+      double* out = samples.data() + frames_read;
+      const double* in = interleaved.data() + c;
+      for (std::size_t i = 0; i < n; ++i) out[i] = in[i * channels];
+    }
+    frames_read += n;
+  }
+  const int error = sf_error(file.get());
+
+  const bool data_cut_short = claim && claim->offset + claim->bytes > file_size;
+  if (frames_read < claimed_frames || data_cut_short) {
+    std::string found = frames_text(frames_read) + " in a file of " + std::to_string(file_size) + " bytes";
+    found += claimed_frames > frames_read
+                 ? ", while its header claims " + frames_text(claimed_frames)
+                 : ", while its header claims " + std::to_string(claim->bytes) + " data bytes from byte " +
+                       std::to_string(claim->offset);
+    if (error != SF_ERR_NO_ERROR) found += std::string(" (libsndfile: ") + sf_error_number(error) + ")";
+    fail_data(path.string(), found,
+              "a complete file: this one is cut short (an interrupted copy or recording?)");
+  }
+  if (error != SF_ERR_NO_ERROR)
+    fail_data(path.string() + " (after frame " + std::to_string(frames_read) + ")",
+              std::string("a decoding error: ") + sf_error_number(error), "a readable sound file");
+  if (frames_read == 0) fail_data(path.string(), "a sound file with no frames", "at least one sample");
+
+  read_metadata(file.get(), info.format, recording.metadata);
+  return recording;
 }
 
 }  // namespace bcg::acquisition::detail
