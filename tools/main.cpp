@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 
 namespace bcg::tools {
 namespace {
@@ -33,6 +34,7 @@ void add_registered_commands(CLI::App& root) {
 }  // namespace bcg::tools
 
 int main(int argc, char** argv) {
+  bcg::tools::install_interrupt_cleanup();
   CLI::App app{"bcg: ballistocardiography toolkit (after Guidoboni et al. 2019)", "bcg"};
   app.set_version_flag("--version", "bcg " BCG_VERSION);
   app.require_subcommand(1);

@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "bcg/error.hpp"
+#include "interrupt.hpp"
 
 namespace bcg::tools {
 namespace fs = std::filesystem;
@@ -42,35 +43,44 @@ StagedOutput::StagedOutput(fs::path final_dir, bool force) : final_(std::move(fi
   if (ec) fail_data(parent.string(), "a folder that cannot be created (" + ec.message() + ")",
                     "a writable place for the output");
   staging_ = parent / sibling_name(final_, ".partial-");
+  remove_on_interrupt(staging_);
   fs::create_directory(staging_, ec);
-  if (ec) fail_data(staging_.string(), "a folder that cannot be created (" + ec.message() + ")",
-                    "a writable place for the output");
+  if (ec) {
+    keep_on_interrupt(staging_);
+    fail_data(staging_.string(), "a folder that cannot be created (" + ec.message() + ")",
+              "a writable place for the output");
+  }
 }
 
 StagedOutput::~StagedOutput() {
   if (committed_) return;
   std::error_code ec;
   fs::remove_all(staging_, ec);
+  keep_on_interrupt(staging_);
 }
 
 void StagedOutput::commit() {
-  std::error_code ec;
   fs::path old;
-  if (fs::exists(final_, ec)) {
-    if (!force_) fail_usage("--out " + final_.string(), "a folder that appeared meanwhile", "a new folder");
-    old = staging_.parent_path() / sibling_name(final_, ".old-");
-    fs::rename(final_, old, ec);
-    if (ec) fail_data(final_.string(), "a folder that cannot be replaced (" + ec.message() + ")",
-                      "a folder this user may rename");
-  }
-  fs::rename(staging_, final_, ec);
-  if (ec) {
-    const std::string reason = ec.message();
-    if (!old.empty()) fs::rename(old, final_, ec);  // put the old folder back
-    fail_data(final_.string(), "a folder that cannot be written (" + reason + ")",
-              "a writable place for the output");
-  }
-  committed_ = true;
+  finish_uninterrupted(staging_, [&] {
+    std::error_code ec;
+    if (fs::exists(final_, ec)) {
+      if (!force_)
+        fail_usage("--out " + final_.string(), "a folder that appeared meanwhile", "a new folder");
+      old = staging_.parent_path() / sibling_name(final_, ".old-");
+      fs::rename(final_, old, ec);
+      if (ec) fail_data(final_.string(), "a folder that cannot be replaced (" + ec.message() + ")",
+                        "a folder this user may rename");
+    }
+    fs::rename(staging_, final_, ec);
+    if (ec) {
+      const std::string reason = ec.message();
+      if (!old.empty()) fs::rename(old, final_, ec);  // put the old folder back
+      fail_data(final_.string(), "a folder that cannot be written (" + reason + ")",
+                "a writable place for the output");
+    }
+    committed_ = true;
+  });
+  std::error_code ec;
   if (!old.empty()) fs::remove_all(old, ec);
 }
 
