@@ -1,9 +1,398 @@
+// CSV, TSV and other delimited text: a header row naming the columns, then
+// one row per sample; a time column, when there is one, gives the rate.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
 #include "readers.hpp"
+#include "text_fields.hpp"
 
 namespace bcg::acquisition::detail {
+namespace {
 
-Recording read_delimited(const std::filesystem::path& path, const ReadOptions&) {
-  fail_data(path.string(), "a format this build cannot read yet", "another format");
+constexpr char whitespace = ' ';  // the delimiter "runs of spaces and tabs"
+
+// Raw fields of a line, quotes kept: a delimiter inside quotes does not split.
+void split_fields(std::string_view line, char delimiter, std::vector<std::string_view>& fields) {
+  fields.clear();
+  const char* p = line.data();
+  const char* const end = p + line.size();
+  if (delimiter == whitespace) {
+    for (;;) {
+      while (p < end && (*p == ' ' || *p == '\t')) ++p;
+      if (p == end) return;
+      const char* start = p;
+      bool quoted = false;
+      for (; p < end && (quoted || (*p != ' ' && *p != '\t')); ++p)
+        if (*p == '"') quoted = !quoted;
+      fields.emplace_back(start, std::size_t(p - start));
+    }
+  }
+  if (!std::memchr(p, '"', line.size())) return split_at(line, delimiter, fields);
+  const char* start = p;
+  bool quoted = false;
+  for (; p < end; ++p) {
+    if (*p == '"') {
+      quoted = !quoted;
+    } else if (*p == delimiter && !quoted) {
+      fields.emplace_back(start, std::size_t(p - start));
+      start = p + 1;
+    }
+  }
+  fields.emplace_back(start, std::size_t(end - start));
+}
+
+bool is_comment(std::string_view line) {
+  const auto t = trim(line);
+  return !t.empty() && t.front() == '#';
+}
+
+// The delimiter that splits the header and the first rows alike into the
+// most fields; ties go to tab, then semicolon, then comma, then whitespace.
+char sniff_delimiter(std::string_view header, const std::vector<std::string_view>& rows) {
+  std::vector<std::string_view> fields;
+  char best = 0;
+  std::size_t best_count = 1;
+  char widest = 0;
+  std::size_t widest_count = 1;
+  for (const char candidate : {'\t', ';', ',', whitespace}) {
+    split_fields(header, candidate, fields);
+    const std::size_t count = fields.size();
+    bool consistent = true;
+    for (auto row : rows) {
+      split_fields(row, candidate, fields);
+      if (fields.size() != count) consistent = false;
+    }
+    if (consistent && count > best_count) best = candidate, best_count = count;
+    if (candidate != whitespace && count > widest_count) widest = candidate, widest_count = count;
+  }
+  if (best) return best;
+  // No delimiter agrees with every row: the header's own (rows will be
+  // reported as ragged), or a single column.
+  return widest ? widest : ',';
+}
+
+const char* delimiter_name(char delimiter) {
+  switch (delimiter) {
+    case '\t': return "tab";
+    case ';': return "semicolon";
+    case ',': return "comma";
+    default: return "whitespace";
+  }
+}
+
+// The unit of a time column's header (`t`, `time`, `time_ms`, `t [ms]`,
+// `Time (s)`, `timestamp`), in seconds: 0 when the header names no unit,
+// -1 when it is not a time column.
+double time_header_unit(std::string_view header) {
+  std::string name(trim(header));
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const bool time_word = name.rfind("time", 0) == 0;
+  if (!time_word && name.rfind("t", 0) != 0) return -1;
+  std::string_view rest = std::string_view(name).substr(time_word ? 4 : 1);
+  const auto unit_of = [](std::string_view s) {
+    while (!s.empty() && (s.front() == ' ' || s.front() == '_' || s.front() == '-')) s.remove_prefix(1);
+    if (s.size() >= 2 && ((s.front() == '[' && s.back() == ']') || (s.front() == '(' && s.back() == ')')))
+      s = s.substr(1, s.size() - 2);
+    return seconds_per_time_unit(s);
+  };
+  if (rest.empty()) return 0;
+  if (const double unit = unit_of(rest); unit > 0) return unit;
+  if (!time_word) return -1;  // "t_core", "temp": not a time column
+  // "timestamp_ms", "time of day (s)": the unit, if any, ends the name.
+  const auto cut = rest.find_last_of("_[( ");
+  if (cut != std::string_view::npos) {
+    if (const double unit = unit_of(rest.substr(cut)); unit > 0) return unit;
+  }
+  return 0;
+}
+
+// Name, alias and unit from a header: `acc [g]` and `acc (g)` answer to
+// `acc` in g, `acc_y_V` to `acc_y` in V.
+void name_from_header(Channel& channel, const std::string& header) {
+  const char close = header.empty() ? '\0' : header.back();
+  if (close == ']' || close == ')') {
+    const auto open = header.rfind(close == ']' ? '[' : '(');
+    if (open != std::string::npos) {
+      const auto base = trim(std::string_view(header).substr(0, open));
+      const auto unit = trim(std::string_view(header).substr(open + 1, header.size() - open - 2));
+      if (!base.empty() && !unit.empty()) {
+        channel.name = header;
+        channel.unit = std::string(unit);
+        channel.aliases = {std::string(base)};
+        return;
+      }
+    }
+  }
+  name_channel(channel, header);
+}
+
+double median_step(const std::vector<double>& t) {
+  if (t.size() < 2) return 0.0;
+  std::vector<double> steps(t.size() - 1);
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) steps[i] = t[i + 1] - t[i];
+  auto mid = steps.begin() + std::ptrdiff_t(steps.size() / 2);
+  std::nth_element(steps.begin(), mid, steps.end());
+  return *mid;
+}
+
+// Linear interpolation of every channel onto t0 + k (tn - t0) / (n - 1),
+// k = 0 .. n-1: the same number of samples at the mean rate.
+void resample_onto_regular_grid(const std::vector<double>& t, std::vector<std::vector<double>*> channels) {
+  const std::size_t n = t.size();
+  const double span = t.back() - t.front();
+  std::vector<std::size_t> left(n);
+  std::vector<double> weight(n);
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double tk = k + 1 == n ? t.back() : t.front() + span * double(k) / double(n - 1);
+    while (j + 2 < n && t[j + 1] <= tk) ++j;
+    left[k] = j;
+    weight[k] = std::clamp((tk - t[j]) / (t[j + 1] - t[j]), 0.0, 1.0);
+  }
+  for (auto* x : channels) {
+    std::vector<double> y(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double a = (*x)[left[k]], b = (*x)[left[k] + 1];
+      y[k] = weight[k] == 0.0 ? a : weight[k] == 1.0 ? b : a + (b - a) * weight[k];
+    }
+    *x = std::move(y);
+  }
+}
+
+std::string format_number(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, format, value);
+  return text;
+}
+
+std::string time_unit_name(double seconds) {
+  if (seconds == 1.0) return "s";
+  if (seconds == 1e-3) return "ms";
+  if (seconds == 1e-6) return "us";
+  if (seconds == 60.0) return "min";
+  if (seconds == 3600.0) return "h";
+  return format_number("%g", seconds) + " s";
+}
+
+double bare_time_unit(const std::string& time_unit) {
+  if (time_unit.empty()) return 1.0;
+  const double unit = seconds_per_time_unit(time_unit);
+  if (!(unit > 0)) fail_usage("--time-unit", "'" + time_unit + "'", "s or ms");
+  return unit;
+}
+
+}  // namespace
+
+Recording read_delimited(const std::filesystem::path& path, const ReadOptions& options) {
+  const std::string bytes = load_file(path);
+  require_text(bytes, path);
+  const double bare_unit = bare_time_unit(options.time_unit);
+
+  TextLines lines(bytes);
+  std::string_view header;
+  std::size_t header_line = 0;
+  for (std::string_view line; lines.next(line);) {
+    if (is_blank(line) || is_comment(line)) continue;
+    header = line;
+    header_line = lines.number();
+    break;
+  }
+  if (!header_line)
+    fail_data(where(path), "only blank or '#' comment lines",
+              "a header row naming the columns, then rows of samples");
+
+  std::vector<std::string_view> probe_rows;
+  std::size_t probe_bytes = 0;
+  {
+    TextLines probe = lines;
+    for (std::string_view line; probe_rows.size() < 20 && probe.next(line);) {
+      if (is_blank(line) || is_comment(line)) continue;
+      probe_rows.push_back(line);
+      probe_bytes += line.size() + 1;
+    }
+  }
+  const char delimiter = sniff_delimiter(header, probe_rows);
+  // European spreadsheets separate with ';' because ',' is their decimal point.
+  const bool decimal_comma = delimiter == ';';
+
+  std::vector<std::string_view> fields;
+  split_fields(header, delimiter, fields);
+  bool headerless = true;
+  for (auto f : fields) {
+    double v = 0.0;
+    if (parse_sample(f, decimal_comma, v) != SampleText::number) headerless = false;
+  }
+  bool trailing_delimiter = false;
+  if (!headerless && fields.size() > 1 && trim(fields.back()).empty()) {
+    fields.pop_back();  // "a,b," : every row ends with the delimiter
+    trailing_delimiter = true;
+  }
+  const std::size_t column_count = fields.size();
+
+  std::vector<std::string> names(column_count);
+  for (std::size_t c = 0; c < column_count; ++c) {
+    if (headerless) {
+      names[c] = c < options.channel_names.size() ? options.channel_names[c] : "ch" + std::to_string(c + 1);
+      continue;
+    }
+    names[c] = header_text(fields[c]);
+    if (names[c].empty())
+      fail_data(where(path, header_line), "an empty name for column " + std::to_string(c + 1),
+                "a name for every column of the header row");
+    for (std::size_t other = 0; other < c; ++other)
+      if (names[other] == names[c])
+        fail_data(where(path, header_line),
+                  "two columns named '" + names[c] + "' (columns " + std::to_string(other + 1) + " and " +
+                      std::to_string(c + 1) + ")",
+                  "unique column names");
+  }
+  if (headerless && !options.channel_names.empty() && options.channel_names.size() != column_count)
+    fail_usage("--channels", std::to_string(options.channel_names.size()) + " names",
+               std::to_string(column_count) + " names, one per column of " + path.string());
+
+  std::size_t time_column = column_count;
+  double time_unit = 0.0;  // seconds per unit; 0 until known
+  bool time_unit_from_header = false;
+  for (std::size_t c = 0; c < column_count && !headerless; ++c) {
+    const double unit = time_header_unit(names[c]);
+    if (unit < 0) continue;
+    time_column = c;
+    time_unit_from_header = unit > 0;
+    time_unit = unit > 0 ? unit : bare_unit;
+    break;
+  }
+  const bool has_time = time_column < column_count;
+  if (column_count == (has_time ? 1u : 0u))
+    fail_data(where(path, header_line), "only a time column '" + names[time_column] + "'",
+              "at least one signal column beside it");
+
+  // Parse every row in place into its column.
+  std::vector<std::vector<double>> columns(column_count);
+  if (!probe_rows.empty()) {
+    const double rows_estimate =
+        double(bytes.size() - std::min(bytes.size(), lines.offset())) / (double(probe_bytes) / double(probe_rows.size()));
+    for (auto& column : columns) column.reserve(std::size_t(rows_estimate * 1.05) + 16);
+  }
+  std::size_t first_data_line = 0;
+  std::vector<std::size_t> row_lines;  // filled only once rows stop being consecutive lines
+  std::size_t rows = 0;
+  const auto parse_row = [&](std::string_view line, std::size_t number) {
+    split_fields(line, delimiter, fields);
+    std::size_t count = fields.size();
+    if (trailing_delimiter && count == column_count + 1 && trim(fields.back()).empty()) --count;
+    if (count != column_count)
+      fail_data(where(path, number),
+                "a row of " + std::to_string(count) + " field" + (count == 1 ? "" : "s") + " (" +
+                    delimiter_name(delimiter) + "-separated)",
+                std::to_string(column_count) + " fields, as in the header row (line " +
+                    std::to_string(header_line) + ")");
+    for (std::size_t c = 0; c < column_count; ++c)
+      columns[c].push_back(sample_or_fail(fields[c], decimal_comma, path, number, c + 1, names[c]));
+    if (rows == 0) {
+      first_data_line = number;
+    } else if (!row_lines.empty() || number != first_data_line + rows) {
+      if (row_lines.empty())
+        for (std::size_t i = 0; i < rows; ++i) row_lines.push_back(first_data_line + i);
+      row_lines.push_back(number);
+    }
+    ++rows;
+  };
+  if (headerless) parse_row(header, header_line);
+  for (std::string_view line; lines.next(line);) {
+    if (is_blank(line) || is_comment(line)) continue;
+    parse_row(line, lines.number());
+  }
+  if (rows == 0)
+    fail_data(where(path, header_line), "a header row and no rows of samples",
+              "at least one row of samples below the header");
+  const auto line_of_row = [&](std::size_t i) { return row_lines.empty() ? first_data_line + i : row_lines[i]; };
+
+  Recording recording;
+  recording.source = path;
+  recording.format = "csv";
+  auto& other = recording.metadata.other;
+  other["delimiter"] = delimiter_name(delimiter);
+  if (decimal_comma) other["decimal separator"] = "comma or point";
+
+  double rate = 0.0;
+  if (has_time) {
+    const std::string& time_name = names[time_column];
+    std::vector<double> t = std::move(columns[time_column]);
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (std::isnan(t[i]))
+        fail_data(where(path, line_of_row(i)),
+                  "no time in column " + std::to_string(time_column + 1) + " ('" + time_name + "')",
+                  "a time on every row");
+      t[i] *= time_unit;
+    }
+    const double step = median_step(t);
+    if (!time_unit_from_header && options.time_unit.empty() && step > 0 && 1.0 / step < 1.0)
+      fail_usage(where(path, header_line),
+                 "a time column '" + time_name + "' whose median step of " + format_number("%.6g", step) +
+                     " s means " + format_number("%.6g", 1.0 / step) + " Hz if it is in seconds",
+                 "a rate of at least 1 Hz: if '" + time_name +
+                     "' is in milliseconds, give --time-unit ms (or name the column '" + time_name + "_ms')");
+    bool increasing = true, regular = true;
+    double shortest = INFINITY, longest = 0.0;
+    for (std::size_t i = 0; i + 1 < t.size(); ++i) {
+      const double s = t[i + 1] - t[i];
+      if (!(s > 0)) increasing = false;
+      if (std::abs(s - step) > 0.01 * step) regular = false;
+      shortest = std::min(shortest, s);
+      longest = std::max(longest, s);
+    }
+    if (increasing && !regular && options.resample_irregular) {
+      rate = double(t.size() - 1) / (t.back() - t.front());
+      std::vector<std::vector<double>*> signals;
+      for (std::size_t c = 0; c < column_count; ++c)
+        if (c != time_column) signals.push_back(&columns[c]);
+      resample_onto_regular_grid(t, signals);
+      other["resampled"] = "irregular time column '" + time_name + "' (steps " +
+                           format_number("%.6g", shortest) + " to " + format_number("%.6g", longest) +
+                           " s, median " + format_number("%.6g", step) +
+                           " s) interpolated linearly onto a regular grid at the mean rate " +
+                           format_number("%.9g", rate) + " Hz";
+    } else {
+      try {
+        rate = rate_from_times(t, path, first_data_line);
+      } catch (const Error& e) {
+        // rate_from_times numbers rows as consecutive lines; name the real one.
+        const std::string_view at = e.where();
+        std::size_t reported = 0;
+        if (const auto colon = at.rfind(':'); colon != std::string_view::npos)
+          std::from_chars(at.data() + colon + 1, at.data() + at.size(), reported);
+        if (row_lines.empty() || reported < first_data_line || reported - first_data_line >= rows) throw;
+        throw Error(e.kind(), where(path, row_lines[reported - first_data_line]), e.found(), e.expected());
+      }
+    }
+    other["time column"] = "'" + time_name + "' in " + time_unit_name(time_unit) +
+                           (time_unit_from_header ? " (from its header)" : "");
+    if (t.front() != 0.0) other["first sample time_s"] = format_number("%.9g", t.front());
+  } else if (options.fs_hz) {
+    rate = *options.fs_hz;
+  } else {
+    std::string listed;
+    for (const auto& n : names) listed += (listed.empty() ? "'" : ", '") + n + "'";
+    fail_usage(where(path, header_line),
+               "no time column (a header 't', 'time' or 'time_ms') among " + listed,
+               "--fs RATE to give the sample rate in Hz");
+  }
+
+  for (std::size_t c = 0; c < column_count; ++c) {
+    if (c == time_column) continue;
+    Channel channel;
+    name_from_header(channel, names[c]);
+    channel.rate_hz = rate;
+    channel.samples = std::move(columns[c]);
+    recording.channels.push_back(std::move(channel));
+  }
+  drop_ambiguous_aliases(recording.channels);
+  return recording;
 }
 
 }  // namespace bcg::acquisition::detail

@@ -1,0 +1,208 @@
+// Lines, fields and samples of text recordings, parsed in place.
+#include "text_fields.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <set>
+
+#include "readers.hpp"
+
+namespace bcg::acquisition::detail {
+
+TextLines::TextLines(std::string_view text) : text_(text) {
+  if (text_.substr(0, 3) == "\xEF\xBB\xBF") offset_ = 3;
+  // A file with no '\n' but '\r' comes from an old Mac; '\r\n' ends are
+  // handled by dropping the '\r' before each '\n'.
+  if (text_.find('\n') == std::string_view::npos && text_.find('\r') != std::string_view::npos)
+    end_of_line_ = '\r';
+}
+
+bool TextLines::next(std::string_view& line) {
+  if (offset_ >= text_.size()) return false;
+  const char* begin = text_.data() + offset_;
+  const auto rest = text_.size() - offset_;
+  const void* found = std::memchr(begin, end_of_line_, rest);
+  const std::size_t length = found ? std::size_t(static_cast<const char*>(found) - begin) : rest;
+  line = std::string_view(begin, length);
+  if (end_of_line_ == '\n' && !line.empty() && line.back() == '\r') line.remove_suffix(1);
+  offset_ += length + (found ? 1 : 0);
+  ++number_;
+  return true;
+}
+
+void require_text(std::string_view bytes, const std::filesystem::path& path) {
+  if (bytes.substr(0, 2) == "\xFF\xFE" || bytes.substr(0, 2) == "\xFE\xFF")
+    fail_data(where(path, 1), "UTF-16 text (a byte-order mark FF FE or FE FF)",
+              "UTF-8 or ASCII text: save the file as UTF-8");
+  const void* nul = std::memchr(bytes.data(), '\0', bytes.size());
+  if (!nul) return;
+  const auto offset = std::size_t(static_cast<const char*>(nul) - bytes.data());
+  const auto line = std::size_t(std::count(bytes.begin(), bytes.begin() + std::ptrdiff_t(offset), '\n')) + 1;
+  fail_data(where(path, line), "a NUL byte at offset " + std::to_string(offset) + ": binary data",
+            "a text file (CSV/TSV or LabChart text export)");
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+bool is_blank(std::string_view line) { return trim(line).empty(); }
+
+namespace {
+
+bool is_utf8(std::string_view s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const std::size_t extra = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : 9;
+    if (extra == 9 || i + extra >= s.size()) return false;
+    for (std::size_t k = 1; k <= extra; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
+    i += extra + 1;
+  }
+  return true;
+}
+
+// Windows exports (LabChart's among them) write names in Latin-1/cp1252.
+std::string latin1_to_utf8(std::string_view s) {
+  std::string out;
+  out.reserve(s.size() + 8);
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x80) {
+      out += ch;
+    } else {
+      out += char(0xC0 | (c >> 6));
+      out += char(0x80 | (c & 0x3F));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string header_text(std::string_view field) {
+  std::string_view s = trim(field);
+  std::string out;
+  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') {
+    s = s.substr(1, s.size() - 2);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      out += s[i];
+      if (s[i] == '"' && i + 1 < s.size() && s[i + 1] == '"') ++i;
+    }
+    out = std::string(trim(out));
+  } else {
+    out = std::string(s);
+  }
+  return is_utf8(out) ? out : latin1_to_utf8(out);
+}
+
+SampleText parse_sample(std::string_view field, bool decimal_comma, double& value) {
+  value = std::numeric_limits<double>::quiet_NaN();
+  std::string_view s = trim(field);
+  if (!s.empty() && s.front() == '"') {
+    if (s.size() < 2 || s.back() != '"') return SampleText::other;
+    s = trim(s.substr(1, s.size() - 2));
+  }
+  if (s.empty()) return SampleText::missing;
+  char buffer[64];
+  if (decimal_comma && s.find(',') != std::string_view::npos) {
+    if (s.size() > sizeof buffer) return SampleText::other;
+    std::replace_copy(s.begin(), s.end(), buffer, ',', '.');
+    s = std::string_view(buffer, s.size());
+  }
+  const char* begin = s.data();
+  const char* end = s.data() + s.size();
+  if (*begin == '+') {
+    ++begin;  // from_chars takes no '+', strtod and spreadsheets do
+    if (begin == end || *begin == '+' || *begin == '-') return SampleText::other;
+  }
+  double parsed = 0.0;
+  const auto [stop, ec] = std::from_chars(begin, end, parsed);
+  if (stop == end && ec == std::errc()) {
+    if (std::isnan(parsed)) return SampleText::missing;
+    if (std::isinf(parsed)) return SampleText::infinite;
+    value = parsed;
+    return SampleText::number;
+  }
+  if (stop == end && ec == std::errc::result_out_of_range) {
+    // Overflow is an infinite sample; underflow is a (sub)normal or zero.
+    const std::string copy(begin, end);
+    const double v = std::strtod(copy.c_str(), nullptr);
+    if (!std::isfinite(v)) return SampleText::infinite;
+    value = v;
+    return SampleText::number;
+  }
+  // R's write.csv marks a missing value NA.
+  if (s == "NA" || s == "N/A") return SampleText::missing;
+  return SampleText::other;
+}
+
+void split_at(std::string_view line, char delimiter, std::vector<std::string_view>& fields) {
+  fields.clear();
+  const char* p = line.data();
+  const char* const end = p + line.size();
+  for (;;) {
+    const void* hit = std::memchr(p, delimiter, std::size_t(end - p));
+    if (!hit) break;
+    const char* stop = static_cast<const char*>(hit);
+    fields.emplace_back(p, std::size_t(stop - p));
+    p = stop + 1;
+  }
+  fields.emplace_back(p, std::size_t(end - p));
+}
+
+void drop_ambiguous_aliases(std::vector<Channel>& channels) {
+  std::multiset<std::string> aliases;
+  std::set<std::string> names;
+  for (const auto& c : channels) {
+    names.insert(c.name);
+    aliases.insert(c.aliases.begin(), c.aliases.end());
+  }
+  for (auto& c : channels)
+    std::erase_if(c.aliases, [&](const std::string& a) { return names.count(a) || aliases.count(a) > 1; });
+}
+
+std::string quoted_for_message(std::string_view text) {
+  constexpr std::size_t longest = 40;
+  std::string out(1, '\'');
+  out.append(text.substr(0, text.size() <= longest ? longest : longest - 3));
+  out.append(text.size() <= longest ? "'" : "...'");
+  return out;
+}
+
+double sample_or_fail(std::string_view field, bool decimal_comma, const std::filesystem::path& path,
+                      std::size_t line, std::size_t column, std::string_view column_name) {
+  double value = 0.0;
+  const SampleText kind = parse_sample(field, decimal_comma, value);
+  if (kind == SampleText::number || kind == SampleText::missing) return value;
+  std::string found = quoted_for_message(trim(field)) + " in column " + std::to_string(column);
+  if (!column_name.empty()) found += " ('" + std::string(column_name) + "')";
+  if (kind == SampleText::infinite)
+    fail_data(where(path, line), found + ", an infinite sample",
+              "a finite number (an empty field or NaN marks a missing sample)");
+  fail_data(where(path, line), found,
+            std::string("a number") + (decimal_comma ? " (decimal comma or point)" : "") +
+                " (an empty field or NaN marks a missing sample)");
+}
+
+double seconds_per_time_unit(std::string_view unit) {
+  std::string u(trim(unit));
+  std::transform(u.begin(), u.end(), u.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (u == "s" || u == "sec" || u == "secs" || u == "second" || u == "seconds") return 1.0;
+  if (u == "ms" || u == "msec" || u == "millisecond" || u == "milliseconds") return 1e-3;
+  if (u == "us" || u == "\xC2\xB5s" || u == "\xB5s" || u == "usec" || u == "microsecond" ||
+      u == "microseconds")
+    return 1e-6;
+  if (u == "min" || u == "mins" || u == "minute" || u == "minutes") return 60.0;
+  if (u == "h" || u == "hr" || u == "hrs" || u == "hour" || u == "hours") return 3600.0;
+  return 0.0;
+}
+
+}  // namespace bcg::acquisition::detail

@@ -1,0 +1,80 @@
+// What the two text readers (delimited.cpp, labchart_text.cpp) share: lines
+// with their numbers, fields, samples parsed in place. Internal.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bcg/acquisition.hpp"
+
+namespace bcg::acquisition::detail {
+
+/// The physical lines of a text file, numbered from 1, without their '\n',
+/// '\r\n' or (old Mac) '\r' ending; a UTF-8 byte-order mark is skipped.
+class TextLines {
+ public:
+  explicit TextLines(std::string_view text);
+  /// The next line, or false at the end of the text.
+  bool next(std::string_view& line);
+  std::size_t number() const { return number_; }   ///< of the line next() gave last
+  std::size_t offset() const { return offset_; }   ///< bytes before the next line
+  std::size_t size() const { return text_.size(); }
+
+ private:
+  std::string_view text_;
+  std::size_t offset_ = 0;
+  std::size_t number_ = 0;
+  char end_of_line_ = '\n';
+};
+
+/// Throws unless the bytes are text: no NUL byte (a binary file; the error
+/// gives its offset and line), no UTF-16.
+void require_text(std::string_view bytes, const std::filesystem::path& path);
+
+/// `s` without leading and trailing spaces and tabs.
+std::string_view trim(std::string_view s);
+
+/// True for a line that is empty or only spaces and tabs.
+bool is_blank(std::string_view line);
+
+/// A header field as text: trimmed, surrounding double quotes removed, `""`
+/// inside them read as `"`, bytes that are not UTF-8 read as Latin-1.
+std::string header_text(std::string_view field);
+
+/// How a data field reads.
+enum class SampleText {
+  number,    ///< a finite number
+  missing,   ///< empty, NaN or NA: a NaN sample
+  infinite,  ///< inf, or beyond the range of a double
+  other,     ///< not a number
+};
+
+/// Parses a sample in place (no allocation): trimmed, optional quotes, a
+/// leading '+', a decimal comma when `decimal_comma`. `value` is NaN unless a
+/// number.
+SampleText parse_sample(std::string_view field, bool decimal_comma, double& value);
+
+/// Parses one sample and throws the reader's error for anything but a finite
+/// number or a missing value: "file:line: found 'abc' in column 3 ('acc');
+/// expected a number". `column` is 1-based.
+double sample_or_fail(std::string_view field, bool decimal_comma, const std::filesystem::path& path,
+                      std::size_t line, std::size_t column, std::string_view column_name);
+
+/// Seconds in one `unit` of time (s, sec, ms, us, µs, min, h, hr), or 0 when
+/// `unit` is none of them. Case-insensitive.
+double seconds_per_time_unit(std::string_view unit);
+
+/// Splits at every `delimiter` (no quoting): "a,,b" gives "a", "", "b".
+void split_at(std::string_view line, char delimiter, std::vector<std::string_view>& fields);
+
+/// Drops every alias that is another channel's name or that two channels
+/// share, so that a name leads to one channel only.
+void drop_ambiguous_aliases(std::vector<Channel>& channels);
+
+/// A field's text quoted for an error message, shortened when long.
+std::string quoted_for_message(std::string_view text);
+
+}  // namespace bcg::acquisition::detail
