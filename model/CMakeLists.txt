@@ -6,4 +6,19 @@ endif()
 add_library(bcg_model ${BCG_MODEL_SOURCES})
 target_include_directories(bcg_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bcg_model PUBLIC bcg_error)
+target_link_libraries(bcg_model PUBLIC bcg_error
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense
+          Eigen3::Eigen tomlplusplus::tomlplusplus)
+
+# The built-in netlist, compiled in as a string literal (re-generated when it changes).
+set(BCG_DEFAULT_CIRCUIT ${CMAKE_CURRENT_SOURCE_DIR}/circuits/default.toml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${BCG_DEFAULT_CIRCUIT})
+file(READ ${BCG_DEFAULT_CIRCUIT} BCG_DEFAULT_CIRCUIT_TEXT)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/default_circuit_toml.hpp
+  CONTENT "// Generated from model/circuits/default.toml by model/CMakeLists.txt.
+#pragma once
+namespace bcg::model::detail {
+inline constexpr const char* default_circuit_toml = R\"bcgnetlist(@BCG_DEFAULT_CIRCUIT_TEXT@)bcgnetlist\";
+}
+" @ONLY)
+target_include_directories(bcg_model PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -1,0 +1,425 @@
+#include "bcg/model/simulate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "bcg/error.hpp"
+#include "equations.hpp"
+
+namespace bcg::model {
+namespace {
+
+using detail::CompiledCircuit;
+using detail::ModeCache;
+using detail::ModeSystem;
+
+std::string seconds(double t) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "t = " << t << " s";
+  return out.str();
+}
+
+// The integrator's view of the circuit: which valves conduct, and which
+// activation formula holds on the current segment (systole or diastole), so
+// the right-hand side stays smooth up to the segment's end.
+struct Problem {
+  const CompiledCircuit& circuit;
+  ModeCache modes;
+  std::uint32_t open_valves = 0;
+  const ModeSystem* mode = nullptr;
+  double cycle_start = 0;
+  bool systolic = true;
+  std::vector<double> activations, activation_rates;
+  std::vector<double> scratch_yp, scratch_p;
+
+  explicit Problem(const CompiledCircuit& c)
+      : circuit(c), modes(c), activations(c.chambers.size()), activation_rates(c.chambers.size()),
+        scratch_yp(c.state_size), scratch_p(c.nodes.size()) {}
+
+  void set_time(double t) {
+    const double phase = t - cycle_start;
+    for (std::size_t k = 0; k < activations.size(); ++k) {
+      const double q = circuit.activation_rates[k];
+      activations[k] = systolic ? detail::activation(std::min(phase, circuit.systole * (1 - 1e-15)), q, circuit) : 0.0;
+      activation_rates[k] =
+          systolic ? detail::activation_rate_of_change(std::min(phase, circuit.systole * (1 - 1e-15)), q, circuit) : 0.0;
+    }
+  }
+  void use_mode(std::uint32_t open) {
+    open_valves = open;
+    mode = &modes.get(open);
+  }
+
+  // P_from - P_to of every valve in the current mode: positive means "wants to conduct".
+  void valve_drives(const double* y, double* out) {
+    mode->derivative(activations, y, scratch_yp.data());
+    detail::pressures(circuit, activations, y, scratch_yp.data(), scratch_p.data());
+    for (std::size_t v = 0; v < circuit.valves.size(); ++v) {
+      const auto& b = circuit.branches[circuit.valves[v]];
+      out[v] = scratch_p[b.from] - scratch_p[b.to];
+    }
+  }
+
+  // The valve states consistent at (t, y): each valve conducts iff its drive is
+  // positive in the resulting configuration; `forced` valves keep their state.
+  void settle_valves(const double* y, std::uint32_t forced) {
+    std::vector<double> drive(circuit.valves.size());
+    for (std::size_t iteration = 0; iteration <= 2 * circuit.valves.size() + 1; ++iteration) {
+      valve_drives(y, drive.data());
+      std::uint32_t next = open_valves;
+      for (std::size_t v = 0; v < drive.size(); ++v) {
+        const std::uint32_t bit = 1u << v;
+        if (forced & bit) continue;
+        if (drive[v] > 0) next |= bit;
+        if (drive[v] < 0) next &= ~bit;
+      }
+      if (next == open_valves) return;
+      use_mode(next);
+    }
+  }
+};
+
+int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
+  auto& p = *static_cast<Problem*>(user);
+  p.set_time(t);
+  p.mode->derivative(p.activations, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+  return 0;
+}
+
+int jacobian(sunrealtype t, N_Vector, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
+  auto& p = *static_cast<Problem*>(user);
+  p.set_time(t);
+  p.mode->jacobian(p.activations, SUNDenseMatrix_Data(J), p.circuit.state_size);
+  return 0;
+}
+
+int valve_roots(sunrealtype t, N_Vector y, sunrealtype* gout, void* user) {
+  auto& p = *static_cast<Problem*>(user);
+  p.set_time(t);
+  p.valve_drives(N_VGetArrayPointer(y), gout);
+  return 0;
+}
+
+void remember_error(int, const char* module, const char* function, char* message, void* user) {
+  auto& text = *static_cast<std::string*>(user);
+  text = std::string(module) + " " + function + ": " + message;
+}
+
+// SUNDIALS objects, released in reverse order.
+struct Sundials {
+  SUNContext context = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix matrix = nullptr;
+  SUNLinearSolver solver = nullptr;
+  void* cvode = nullptr;
+  ~Sundials() {
+    if (cvode) CVodeFree(&cvode);
+    if (solver) SUNLinSolFree(solver);
+    if (matrix) SUNMatDestroy(matrix);
+    if (y) N_VDestroy(y);
+    if (context) SUNContext_Free(&context);
+  }
+};
+
+class Integrator {
+ public:
+  Integrator(const CompiledCircuit& c, const SimulationConfig& config) : problem_(c), n_(c.state_size) {
+    if (SUNContext_Create(nullptr, &s_.context) != 0) fail_data("solver", "no SUNDIALS context", "memory");
+    s_.y = N_VNew_Serial(static_cast<sunindextype>(n_), s_.context);
+    s_.matrix = SUNDenseMatrix(static_cast<sunindextype>(n_), static_cast<sunindextype>(n_), s_.context);
+    s_.solver = SUNLinSol_Dense(s_.y, s_.matrix, s_.context);
+    s_.cvode = CVodeCreate(CV_BDF, s_.context);
+    if (!s_.y || !s_.matrix || !s_.solver || !s_.cvode) fail_data("solver", "SUNDIALS objects not created", "memory");
+    std::copy(c.initial_state.begin(), c.initial_state.end(), N_VGetArrayPointer(s_.y));
+    check(CVodeInit(s_.cvode, rhs, 0.0, s_.y), 0.0);
+    CVodeSetErrHandlerFn(s_.cvode, remember_error, &message_);
+    check(CVodeSStolerances(s_.cvode, config.rtol, config.atol > 0 ? config.atol : config.rtol), 0.0);
+    check(CVodeSetUserData(s_.cvode, &problem_), 0.0);
+    check(CVodeSetLinearSolver(s_.cvode, s_.solver, s_.matrix), 0.0);
+    check(CVodeSetJacFn(s_.cvode, jacobian), 0.0);
+    check(CVodeSetMaxNumSteps(s_.cvode, 100000), 0.0);
+    if (!c.valves.empty()) {
+      check(CVodeRootInit(s_.cvode, static_cast<int>(c.valves.size()), valve_roots), 0.0);
+      CVodeSetNoInactiveRootWarn(s_.cvode);
+    }
+    roots_.resize(c.valves.size());
+    problem_.use_mode(0);
+  }
+
+  const double* y() const { return N_VGetArrayPointer(s_.y); }
+  double t() const { return t_; }
+  Problem& problem() { return problem_; }
+  SolverStats stats() {
+    SolverStats total = stats_;
+    add_counters(total);
+    return total;
+  }
+
+  /// Enters the segment starting at the current time: systole or diastole of `cycle_start`'s cycle.
+  void begin_segment(double cycle_start, bool systolic, double end) {
+    problem_.cycle_start = cycle_start;
+    problem_.systolic = systolic;
+    problem_.set_time(t_);
+    problem_.settle_valves(y(), 0);
+    segment_end_ = end;
+    restart();
+  }
+
+  /// Advances to `tout` (within the segment), switching valves at their roots.
+  void advance_to(double tout) {
+    while (true) {
+      // A root found a rounding error before tout: the state there is the same.
+      if (tout - t_ <= 1e-12 * std::max(1.0, std::abs(tout))) {
+        t_ = std::max(t_, tout);
+        return;
+      }
+      double reached = t_;
+      const int flag = CVode(s_.cvode, tout, s_.y, &reached, CV_NORMAL);
+      if (flag < 0)
+        fail_data(seconds(reached), "a solver failure (" + message_ + ")",
+                  "parameters for which the circulation can be integrated");
+      t_ = reached;
+      if (flag == CV_ROOT_RETURN) {
+        CVodeGetRootInfo(s_.cvode, roots_.data());
+        std::uint32_t toggled = 0;
+        for (std::size_t v = 0; v < roots_.size(); ++v)
+          if (roots_[v] != 0) toggled |= 1u << v;
+        problem_.set_time(t_);
+        problem_.use_mode(problem_.open_valves ^ toggled);
+        problem_.settle_valves(y(), toggled);
+        stats_.valve_switches += __builtin_popcount(toggled);
+        restart();
+        continue;
+      }
+      return;
+    }
+  }
+
+ private:
+  void check(int flag, double t) {
+    if (flag < 0) fail_data(seconds(t), "a solver set-up failure (" + message_ + ")", "a valid configuration");
+  }
+  void add_counters(SolverStats& into) {
+    long v = 0;
+    CVodeGetNumSteps(s_.cvode, &v), into.steps += v;
+    CVodeGetNumRhsEvals(s_.cvode, &v), into.rhs_evaluations += v;
+    CVodeGetNumJacEvals(s_.cvode, &v), into.jacobian_evaluations += v;
+    CVodeGetNumErrTestFails(s_.cvode, &v), into.error_test_failures += v;
+  }
+  // The right-hand side changes at a valve switch or a segment boundary: start afresh.
+  void restart() {
+    add_counters(stats_);
+    ++stats_.restarts;
+    check(CVodeReInit(s_.cvode, t_, s_.y), t_);
+    check(CVodeSetStopTime(s_.cvode, segment_end_), t_);
+    if (!roots_.empty()) {
+      std::vector<int> direction(roots_.size());
+      for (std::size_t v = 0; v < roots_.size(); ++v)
+        direction[v] = (problem_.open_valves >> v) & 1u ? -1 : 1;
+      CVodeSetRootDirection(s_.cvode, direction.data());
+    }
+  }
+
+  Sundials s_;
+  Problem problem_;
+  std::size_t n_;
+  double t_ = 0, segment_end_ = 0;
+  std::vector<int> roots_;
+  SolverStats stats_;
+  std::string message_ = "no message";
+};
+
+// numpy.gradient with unit spacing dt: central inside, one-sided at the ends.
+std::vector<double> gradient(const std::vector<double>& f, double dt) {
+  const std::size_t n = f.size();
+  std::vector<double> d(n, 0.0);
+  if (n < 2) return d;
+  d[0] = (f[1] - f[0]) / dt;
+  d[n - 1] = (f[n - 1] - f[n - 2]) / dt;
+  for (std::size_t i = 1; i + 1 < n; ++i) d[i] = (f[i + 1] - f[i - 1]) / (2 * dt);
+  return d;
+}
+
+// Appends the sample at the current time: states, pressures, flows and BCG.
+class Recorder {
+ public:
+  Recorder(const CompiledCircuit& c, Simulation& sim)
+      : c_(c), sim_(sim), yp_(c.state_size), ypp_(c.state_size), ft_(c.state_size), p_(c.nodes.size()),
+        q_(c.branches.size()) {
+    sim_.volume_ml.resize(c.nodes.size());
+    sim_.pressure_mmHg.resize(c.nodes.size());
+    sim_.flow_ml_s.resize(c.branches.size());
+  }
+
+  void record(Problem& problem, double t, const double* y) {
+    problem.set_time(t);
+    const ModeSystem& mode = *problem.mode;
+    mode.derivative(problem.activations, y, yp_.data());
+    // y'' = G(t) y' + dG/dt y: the exact second derivative inside a segment.
+    mode.derivative(problem.activations, yp_.data(), ypp_.data());
+    for (std::size_t c = 0; c < problem.activations.size(); ++c)  // remove h (not multiplied by y')
+      if (problem.activations[c] != 0.0)
+        for (std::size_t i = 0; i < ypp_.size(); ++i) ypp_[i] -= problem.activations[c] * mode.h[c][i];
+    mode.time_derivative(problem.activation_rates, y, ft_.data());
+    detail::pressures(c_, problem.activations, y, yp_.data(), p_.data());
+    detail::flows(c_, problem.open_valves, y, p_.data(), q_.data());
+    sim_.time_s.push_back(t);
+    double fd = 0, fv = 0, fa = 0;
+    for (std::size_t k = 0; k < c_.nodes.size(); ++k) {
+      sim_.volume_ml[k].push_back(y[k]);
+      sim_.pressure_mmHg[k].push_back(p_[k]);
+      if (c_.nodes[k].in_bcg) {
+        fd += c_.nodes[k].y_cm * y[k];
+        fv += c_.nodes[k].y_cm * yp_[k];
+        fa += c_.nodes[k].y_cm * (ypp_[k] + ft_[k]);
+      }
+    }
+    for (std::size_t b = 0; b < c_.branches.size(); ++b) sim_.flow_ml_s[b].push_back(q_[b]);
+    sim_.fD_g_cm.push_back(c_.blood_density * fd);
+    sim_.fV_exact_g_cm_s.push_back(c_.blood_density * fv);
+    sim_.fA_exact_dyne.push_back(c_.blood_density * fa);
+  }
+
+ private:
+  const CompiledCircuit& c_;
+  Simulation& sim_;
+  std::vector<double> yp_, ypp_, ft_, p_, q_;
+};
+
+VentricleMetrics ventricle(const Simulation& sim, std::size_t node, double period) {
+  const auto range = sim.last_cycle();
+  const auto& v = sim.volume_ml[node];
+  const auto first = v.begin() + static_cast<std::ptrdiff_t>(range.first);
+  const auto last = first + static_cast<std::ptrdiff_t>(range.count);
+  VentricleMetrics m;
+  m.EDV = *std::max_element(first, last);
+  m.ESV = *std::min_element(first, last);
+  m.SV = m.EDV - m.ESV;
+  m.EF = 100.0 * m.SV / m.EDV;
+  m.CO = 60.0 / period * m.SV / 1000.0;
+  // End of diastole: the last sample before the next activation starts.
+  m.EDP = sim.pressure_mmHg[node][range.first + range.count - 1];
+  return m;
+}
+
+Metrics compute_metrics(const Circuit& circuit, const CompiledCircuit& c, const Simulation& sim, int cycles) {
+  Metrics m;
+  m.left = ventricle(sim, circuit.left_ventricle, c.period);
+  m.right = ventricle(sim, circuit.right_ventricle, c.period);
+  const auto range = sim.last_cycle();
+  const auto& aorta = sim.pressure_mmHg[circuit.aorta];
+  const auto first = aorta.begin() + static_cast<std::ptrdiff_t>(range.first);
+  const auto last = first + static_cast<std::ptrdiff_t>(range.count);
+  m.aortic_systolic = *std::max_element(first, last);
+  m.aortic_diastolic = *std::min_element(first, last);
+  double sum = 0;
+  for (auto it = first; it != last; ++it) sum += *it;
+  m.aortic_mean = sum / static_cast<double>(range.count);
+  m.pulmonary_artery_EDP = circuit.pulmonary_artery < circuit.nodes.size()
+                               ? sim.pressure_mmHg[circuit.pulmonary_artery][range.first + range.count - 1]
+                               : std::numeric_limits<double>::quiet_NaN();
+  m.cycles = cycles;
+  double initial = 0;
+  for (std::size_t k = 0; k < c.nodes.size(); ++k) initial += sim.volume_ml[k][0];
+  for (std::size_t i = 0; i < sim.time_s.size(); ++i) {
+    double total = 0;
+    for (std::size_t k = 0; k < c.nodes.size(); ++k) total += sim.volume_ml[k][i];
+    m.volume_drift = std::max(m.volume_drift, std::abs(total - initial) / std::abs(initial));
+  }
+  return m;
+}
+
+void check_config(const SimulationConfig& config) {
+  auto positive = [](double v, const char* name, const char* what) {
+    if (!(std::isfinite(v) && v > 0)) {
+      std::ostringstream found;
+      found << name << " = " << v;
+      fail_data(name, found.str(), what);
+    }
+  };
+  positive(config.rtol, "rtol", "a positive relative tolerance");
+  if (!(std::isfinite(config.atol) && config.atol >= 0)) fail_data("atol", "a negative or non-finite value", "atol >= 0");
+  positive(config.dt, "dt", "a positive output step in seconds");
+  if (!config.steady && config.cycles < 1) fail_data("cycles", std::to_string(config.cycles), "at least 1 cycle");
+  if (config.steady) positive(config.steady_tolerance, "steady tolerance", "a positive relative change");
+  if (config.steady && config.max_cycles < 2) fail_data("max_cycles", std::to_string(config.max_cycles), "at least 2");
+}
+
+}  // namespace
+
+Simulation simulate(const Circuit& circuit, const Parameters& parameters, const SimulationConfig& config) {
+  check_config(config);
+  const CompiledCircuit c = detail::compile(circuit, parameters);
+  const double period = c.period;
+  const std::size_t per_cycle = std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(period / config.dt)));
+  if (per_cycle > 10'000'000) fail_data("dt", "an output step of " + std::to_string(config.dt) + " s", "at most 1e7 samples per cycle");
+  const double step = period / static_cast<double>(per_cycle);
+  // Index of the first sample of diastole in a cycle (phase >= Ts).
+  std::size_t first_diastolic = 0;
+  while (first_diastolic < per_cycle && static_cast<double>(first_diastolic) * step < c.systole * (1 - 1e-12)) ++first_diastolic;
+
+  Simulation sim;
+  for (const auto& n : circuit.nodes) sim.node_names.push_back(n.name);
+  for (const auto& b : circuit.branches) sim.branch_names.push_back(b.name);
+  sim.dt = step;
+  sim.samples_per_cycle = per_cycle;
+  Integrator integrator(c, config);
+  Recorder recorder(c, sim);
+  const int max_cycles = config.steady ? config.max_cycles : config.cycles;
+  std::vector<double> previous(c.nodes.size());
+  int cycles = 0;
+  bool steady = false;
+  for (int k = 0; k < max_cycles && !steady; ++k) {
+    const double start = k * period;
+    std::copy(integrator.y(), integrator.y() + c.nodes.size(), previous.begin());
+    integrator.begin_segment(start, true, start + c.systole);
+    for (std::size_t j = 0; j < per_cycle; ++j) {
+      if (j == first_diastolic) {
+        integrator.advance_to(start + c.systole);
+        integrator.begin_segment(start, false, start + period);
+      }
+      const double t = start + static_cast<double>(j) * step;
+      integrator.advance_to(t);
+      recorder.record(integrator.problem(), t, integrator.y());
+    }
+    if (first_diastolic == per_cycle) {
+      integrator.advance_to(start + c.systole);
+      integrator.begin_segment(start, false, start + period);
+    }
+    integrator.advance_to(start + period);
+    cycles = k + 1;
+    if (config.steady && cycles >= 2) {
+      steady = true;
+      for (std::size_t i = 0; i < c.nodes.size(); ++i) {
+        const double v = integrator.y()[i];
+        if (std::abs(v - previous[i]) > config.steady_tolerance * std::max(std::abs(v), 1e-9)) steady = false;
+      }
+    }
+  }
+  if (config.steady && !steady)
+    fail_data(seconds(integrator.t()), "no periodic state after " + std::to_string(cycles) + " cycles",
+              "every volume to change by less than the steady tolerance from one cycle to the next");
+  // The closing sample, at the start of the next cycle (activation on).
+  {
+    const double t_end = cycles * period;
+    integrator.begin_segment(t_end, true, t_end + c.systole);
+    recorder.record(integrator.problem(), t_end, integrator.y());
+  }
+  sim.fV_g_cm_s = gradient(sim.fD_g_cm, step);
+  sim.fA_dyne = gradient(sim.fV_g_cm_s, step);
+  sim.stats = integrator.stats();
+  sim.metrics = compute_metrics(circuit, c, sim, cycles);
+  return sim;
+}
+
+}  // namespace bcg::model
