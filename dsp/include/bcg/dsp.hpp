@@ -1,0 +1,148 @@
+// dsp: from a suspended-bed recording to the averaged BCG template over one
+// cycle, the way Guidoboni et al. (2019), section III-B, describe it:
+//
+//   1. band-pass the acceleration (Butterworth 0.7-15 Hz, zero phase);
+//   2. reference beats from the finger-pulse peaks (or ECG R-peaks, or given
+//      peak times); each beat spans two consecutive reference peaks;
+//   3. drop beats shorter than 0.4 s or longer than 1.5 s, beats touching
+//      clipped samples, and (on by default) beats whose RMS is more than k
+//      robust SDs from the median (body movements);
+//   4. resample each beat to the median beat length, then to 0.8 s;
+//   5. make each waveform zero-mean;
+//   6. align each to the sample-wise median waveform at the peak of the
+//      normalised cross-correlation; drop correlation < 0.4 or |lag| > 0.4 s;
+//   7. average (with per-sample SD and the count; the median template too);
+//   8. integrate to velocity and displacement (trapezoid, detrended).
+//
+//   bcg::dsp::PipelineConfig config;            // the paper's choices
+//   config.acc_channel = "acc_y";
+//   config.reference_channel = "pulse";
+//   bcg::dsp::TemplateResult result = bcg::dsp::run(recording, config);
+//   result.overall.acc;                         // 800 samples, m/s^2
+//
+// Setting outliers.drop_clipped and outliers.amplitude_rule to false leaves
+// exactly the paper's rules. Every failure is a bcg::Error saying what was
+// found and what is needed.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "bcg/acquisition.hpp"
+#include "bcg/dsp/filter.hpp"
+#include "bcg/dsp/peaks.hpp"
+
+namespace bcg::dsp {
+
+enum class ReferenceKind { pulse, ecg, peaks };
+
+struct ReferenceConfig {
+  ReferenceKind kind = ReferenceKind::pulse;
+  PulsePeakConfig pulse;
+  EcgPeakConfig ecg;
+  /// For ReferenceKind::peaks: the reference peak times [s], increasing.
+  std::vector<double> peak_times_s;
+};
+
+struct OutlierConfig {
+  double min_beat_s = 0.4;      ///< 150 bpm (paper)
+  double max_beat_s = 1.5;      ///< 40 bpm (paper)
+  bool drop_clipped = true;     ///< a beat touching a clipped sample is not measured
+  /// A body movement on the bed is tens of times the BCG and can survive the
+  /// correlation test: beats whose RMS is beyond amplitude_k robust SDs
+  /// (1.4826 MAD) of the median beat RMS are dropped.
+  bool amplitude_rule = true;
+  double amplitude_k = 5.0;
+  std::size_t min_beats = 10;   ///< fewer beats within the length limits is an error
+};
+
+enum class ResampleMethod { fourier, linear };
+
+struct ResampleConfig {
+  ResampleMethod method = ResampleMethod::fourier;  ///< scipy.signal.resample, or numpy.interp
+  double cycle_s = 0.8;          ///< Starr and Noordergraaf's cycle (paper)
+  double output_rate_hz = 1000;  ///< cycle_s x output_rate_hz samples per template
+};
+
+struct AlignConfig {
+  double min_correlation = 0.4;  ///< paper
+  double max_lag_s = 0.4;        ///< paper
+};
+
+struct PipelineConfig {
+  std::string acc_channel = "acc_y";         ///< the axis along the bed (paper: y)
+  std::string reference_channel = "pulse";   ///< pulse or ECG channel (unused for kind peaks)
+  acquisition::CalibrationConfig calibration;
+  BandpassConfig bandpass;
+  ReferenceConfig reference;
+  OutlierConfig outliers;
+  ResampleConfig resample;
+  AlignConfig align;
+  double epoch_s = 0.0;  ///< > 0: one template per window of this length as well
+};
+
+enum class BeatStatus { kept, too_short, too_long, clipped, amplitude, low_correlation, large_lag };
+
+/// "kept", "too_short", ... as written in beats.csv and summary.json.
+const char* to_string(BeatStatus status);
+
+/// One detected beat and its fate: kept, or the first rule that dropped it.
+struct Beat {
+  std::size_t index = 0;        ///< 0-based, in time order
+  std::size_t start = 0, end = 0;  ///< samples: from one reference peak to the next
+  double start_s = 0, end_s = 0, length_s = 0;
+  double rms = 0;               ///< of the band-passed acceleration over the beat
+  BeatStatus status = BeatStatus::kept;
+  double correlation = NAN;     ///< peak normalised cross-correlation with the median (NaN: not reached)
+  double lag_s = NAN;
+};
+
+/// The averaged cycle.
+struct Template {
+  double dt_s = 0.001;
+  std::vector<double> acc;        ///< mean of the kept, aligned waveforms
+  std::vector<double> acc_sd;     ///< per-sample SD (N - 1 in the denominator; 0 for one waveform)
+  std::vector<double> acc_median; ///< per-sample median of the same waveforms
+  std::vector<double> vel;        ///< integral of acc (unit x s)
+  std::vector<double> disp;       ///< integral of vel (unit x s^2)
+  std::size_t count = 0;          ///< waveforms averaged
+  std::size_t median_length = 0;  ///< samples of the median beat the waveforms were first resampled to
+};
+
+struct Epoch {
+  double start_s = 0, end_s = 0;
+  std::size_t beats = 0, kept = 0;
+  std::optional<Template> result;  ///< absent when the window had too few usable beats
+  std::string note;                ///< why it is absent
+};
+
+struct TemplateResult {
+  Template overall;
+  std::vector<Beat> beats;
+  std::vector<Epoch> epochs;
+  std::string unit;            ///< of acc: "m/s^2" when calibrated, else the channel's own
+  bool calibrated = false;
+  double fs_hz = 0;
+  double duration_s = 0;
+  std::size_t reference_peaks = 0;
+  double median_beat_s = 0;    ///< of the kept beats
+  double heart_rate_bpm = 0;   ///< 60 / median_beat_s
+};
+
+/// The whole pipeline on a recording; channels and choices from `config`.
+TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config);
+
+/// Steps 3-8 (and epochs) on an already band-passed signal, its clipped-sample
+/// marks (empty: none) and the reference peaks (sample indices, increasing).
+TemplateResult build_template(std::span<const double> filtered, double fs_hz,
+                              std::span<const std::uint8_t> clipped,
+                              std::span<const std::size_t> reference_peaks, const PipelineConfig& config);
+
+/// The reference peaks (sample indices) of `config.reference` on `reference` (unused for kind peaks).
+std::vector<std::size_t> reference_peaks(std::span<const double> reference, double fs_hz,
+                                         const ReferenceConfig& config);
+
+}  // namespace bcg::dsp

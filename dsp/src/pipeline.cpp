@@ -1,0 +1,343 @@
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
+#include "bcg/dsp.hpp"
+#include "bcg/dsp/waveforms.hpp"
+#include "bcg/error.hpp"
+#include "filter_internal.hpp"
+#include "statistics.hpp"
+
+namespace bcg::dsp {
+namespace {
+
+std::string format(const char* pattern, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, pattern, value);
+  return text;
+}
+
+const char* peak_noun(ReferenceKind kind) {
+  switch (kind) {
+    case ReferenceKind::pulse: return "pulse peaks";
+    case ReferenceKind::ecg: return "ECG R-peaks";
+    case ReferenceKind::peaks: return "reference peak times";
+  }
+  return "reference peaks";
+}
+
+void check_config(const PipelineConfig& config) {
+  const auto& o = config.outliers;
+  if (!(o.min_beat_s >= 0) || !(o.max_beat_s > o.min_beat_s))
+    fail_usage("dsp.min_beat_s, dsp.max_beat_s", format("%g", o.min_beat_s) + " and " + format("%g", o.max_beat_s) + " s",
+               "0 <= min_beat_s < max_beat_s");
+  if (o.amplitude_rule && !(o.amplitude_k > 0))
+    fail_usage("dsp.amplitude_k", format("%g", o.amplitude_k), "a positive number of robust SDs");
+  if (o.min_beats < 1) fail_usage("dsp.min_beats", "0", "at least 1 beat");
+  const auto& r = config.resample;
+  if (!(r.cycle_s > 0) || !(r.output_rate_hz > 0) || !(std::round(r.cycle_s * r.output_rate_hz) >= 8))
+    fail_usage("dsp.cycle_s, dsp.output_rate_hz", format("%g s", r.cycle_s) + " at " + format("%g Hz", r.output_rate_hz),
+               "a cycle of at least 8 samples");
+  if (!(config.align.min_correlation <= 1) || !(config.align.max_lag_s >= 0))
+    fail_usage("dsp.min_correlation, dsp.max_lag_s",
+               format("%g", config.align.min_correlation) + " and " + format("%g s", config.align.max_lag_s),
+               "a correlation threshold <= 1 and a lag limit >= 0");
+  if (!(config.epoch_s >= 0)) fail_usage("dsp.epoch_s", format("%g", config.epoch_s), "0 (off) or a window in seconds");
+}
+
+// Steps 4-8 on the beats at `candidates`; writes correlation, lag and the
+// correlation-test fate into `beats`. Empty when no waveform survives.
+std::optional<Template> average(std::span<const double> filtered, std::vector<Beat>& beats,
+                                const std::vector<std::size_t>& candidates, const PipelineConfig& config) {
+  if (candidates.empty()) return std::nullopt;
+  std::vector<double> lengths;
+  for (std::size_t i : candidates) lengths.push_back(double(beats[i].end - beats[i].start));
+  const auto median_length = static_cast<std::size_t>(std::max(2.0, std::round(detail::median(lengths))));
+  const auto samples = static_cast<std::size_t>(std::round(config.resample.cycle_s * config.resample.output_rate_hz));
+  const double dt = config.resample.cycle_s / double(samples);
+
+  // Steps 4 and 5: each beat to the median length, then to the cycle; zero mean.
+  std::vector<std::vector<double>> waveforms;
+  waveforms.reserve(candidates.size());
+  for (std::size_t i : candidates) {
+    const auto segment = filtered.subspan(beats[i].start, beats[i].end - beats[i].start);
+    std::vector<double> w;
+    if (config.resample.method == ResampleMethod::fourier) {
+      w = resample_fourier(resample_fourier(segment, median_length), samples);
+    } else {
+      const double closing = filtered[beats[i].end];
+      w = resample_linear(resample_linear(segment, median_length, &closing), samples, &closing);
+    }
+    const double mean = std::accumulate(w.begin(), w.end(), 0.0) / double(w.size());
+    for (double& v : w) v -= mean;
+    waveforms.push_back(std::move(w));
+  }
+
+  // Step 6: align to the sample-wise median waveform.
+  auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
+    std::vector<double> out(samples), column(rows.size());
+    for (std::size_t s = 0; s < samples; ++s) {
+      for (std::size_t r = 0; r < rows.size(); ++r) column[r] = waveforms[rows[r]][s];
+      out[s] = detail::median(column);
+    }
+    return out;
+  };
+  std::vector<std::size_t> all(waveforms.size());
+  std::iota(all.begin(), all.end(), std::size_t{0});
+  const auto reference = samplewise_median(all);
+  const double max_lag = config.align.max_lag_s / dt;
+  std::vector<std::size_t> kept;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    Beat& beat = beats[candidates[k]];
+    const LagFit fit = best_lag(waveforms[k], reference);
+    beat.correlation = fit.correlation;
+    beat.lag_s = double(fit.lag) * dt;
+    if (fit.correlation < config.align.min_correlation) beat.status = BeatStatus::low_correlation;
+    else if (std::abs(double(fit.lag)) > max_lag + 1e-9) beat.status = BeatStatus::large_lag;
+    else {
+      beat.status = BeatStatus::kept;
+      waveforms[k] = shift_circular(waveforms[k], fit.lag);
+      kept.push_back(k);
+    }
+  }
+  if (kept.empty()) return std::nullopt;
+
+  // Step 7: mean, SD and median of the aligned waveforms.
+  Template t;
+  t.dt_s = dt;
+  t.count = kept.size();
+  t.median_length = median_length;
+  t.acc.assign(samples, 0.0);
+  t.acc_sd.assign(samples, 0.0);
+  for (std::size_t k : kept)
+    for (std::size_t s = 0; s < samples; ++s) t.acc[s] += waveforms[k][s];
+  for (double& v : t.acc) v /= double(kept.size());
+  if (kept.size() > 1) {
+    for (std::size_t k : kept)
+      for (std::size_t s = 0; s < samples; ++s) t.acc_sd[s] += std::pow(waveforms[k][s] - t.acc[s], 2);
+    for (double& v : t.acc_sd) v = std::sqrt(v / double(kept.size() - 1));
+  }
+  t.acc_median = samplewise_median(kept);
+  // Step 8: velocity and displacement of one period.
+  t.vel = integrate_periodic(t.acc, dt);
+  t.disp = integrate_periodic(t.vel, dt);
+  return t;
+}
+
+// NaN samples are filled linearly (for the filter) and marked as clipped.
+void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& clipped, const std::string& where) {
+  const std::size_t n = x.size();
+  if (clipped.size() != n) clipped.assign(n, 0);
+  std::size_t previous = n;  // last finite sample
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isfinite(x[i])) {
+      if (previous + 1 < i || (previous == n && i > 0)) {
+        for (std::size_t j = (previous == n ? 0 : previous + 1); j < i; ++j) {
+          x[j] = previous == n ? x[i] : x[previous] + (x[i] - x[previous]) * double(j - previous) / double(i - previous);
+          clipped[j] = 1;
+        }
+      }
+      previous = i;
+    }
+  }
+  if (previous == n) fail_data(where, "no finite sample", "a channel with data");
+  for (std::size_t j = previous + 1; j < n; ++j) {
+    x[j] = x[previous];
+    clipped[j] = 1;
+  }
+}
+
+void check_not_flat(std::span<const double> x, const std::string& where) {
+  const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
+  if (x.empty() || *lo == *hi)
+    fail_data(where, x.empty() ? "no samples" : "a flat channel (every sample " + format("%g", *lo) + ")",
+              "a signal that varies");
+}
+
+}  // namespace
+
+const char* to_string(BeatStatus status) {
+  switch (status) {
+    case BeatStatus::kept: return "kept";
+    case BeatStatus::too_short: return "too_short";
+    case BeatStatus::too_long: return "too_long";
+    case BeatStatus::clipped: return "clipped";
+    case BeatStatus::amplitude: return "amplitude";
+    case BeatStatus::low_correlation: return "low_correlation";
+    case BeatStatus::large_lag: return "large_lag";
+  }
+  return "?";
+}
+
+TemplateResult build_template(std::span<const double> filtered, double fs_hz, std::span<const std::uint8_t> clipped,
+                              std::span<const std::size_t> reference_peaks, const PipelineConfig& config) {
+  check_config(config);
+  const std::size_t n = filtered.size();
+  const double duration = double(n) / fs_hz;
+  if (!clipped.empty() && clipped.size() != n)
+    fail_usage("clipped marks", std::to_string(clipped.size()) + " marks", std::to_string(n) + ", one per sample");
+  for (std::size_t k = 0; k < reference_peaks.size(); ++k)
+    if (reference_peaks[k] >= n || (k > 0 && reference_peaks[k] <= reference_peaks[k - 1]))
+      fail_data("reference peak " + std::to_string(k + 1), "sample " + std::to_string(reference_peaks[k]),
+                "increasing samples within the " + std::to_string(n) + " of the signal");
+  const auto& rules = config.outliers;
+  TemplateResult result;
+  result.fs_hz = fs_hz;
+  result.duration_s = duration;
+  result.reference_peaks = reference_peaks.size();
+
+  // Step 3: beats, and the rules that need no waveform.
+  std::vector<std::size_t> clipped_before(n + 1, 0);
+  for (std::size_t i = 0; i < clipped.size(); ++i) clipped_before[i + 1] = clipped_before[i] + (clipped[i] ? 1 : 0);
+  std::size_t in_range = 0;
+  for (std::size_t k = 0; k + 1 < reference_peaks.size(); ++k) {
+    Beat b;
+    b.index = k;
+    b.start = reference_peaks[k];
+    b.end = reference_peaks[k + 1];
+    b.start_s = double(b.start) / fs_hz;
+    b.end_s = double(b.end) / fs_hz;
+    b.length_s = b.end_s - b.start_s;
+    double sum = 0;
+    for (std::size_t i = b.start; i < b.end; ++i) sum += filtered[i] * filtered[i];
+    b.rms = std::sqrt(sum / double(b.end - b.start));
+    if (b.length_s < rules.min_beat_s) b.status = BeatStatus::too_short;
+    else if (b.length_s > rules.max_beat_s) b.status = BeatStatus::too_long;
+    else {
+      ++in_range;
+      if (rules.drop_clipped && !clipped.empty() && clipped_before[b.end + 1] > clipped_before[b.start])
+        b.status = BeatStatus::clipped;
+    }
+    result.beats.push_back(b);
+  }
+  if (in_range < rules.min_beats)
+    fail_data("reference", "found " + std::to_string(reference_peaks.size()) + " " + peak_noun(config.reference.kind) +
+                               " in " + format("%.1f s", duration) + " (" + std::to_string(in_range) +
+                               " beats between " + format("%g", rules.min_beat_s) + " and " +
+                               format("%g s", rules.max_beat_s) + ")",
+              "at least " + std::to_string(rules.min_beats) + " beats between " + format("%g", rules.min_beat_s) +
+                  " and " + format("%g s", rules.max_beat_s));
+
+  std::vector<std::size_t> candidates;
+  for (std::size_t k = 0; k < result.beats.size(); ++k)
+    if (result.beats[k].status == BeatStatus::kept) candidates.push_back(k);
+  if (rules.amplitude_rule && !candidates.empty()) {
+    std::vector<double> rms;
+    for (std::size_t k : candidates) rms.push_back(result.beats[k].rms);
+    const double centre = detail::median(rms), spread = detail::robust_sd(rms);
+    std::vector<std::size_t> within;
+    for (std::size_t k : candidates) {
+      if (std::abs(result.beats[k].rms - centre) > rules.amplitude_k * spread) result.beats[k].status = BeatStatus::amplitude;
+      else within.push_back(k);
+    }
+    candidates = std::move(within);
+  }
+  if (candidates.empty())
+    fail_data("beats", "no beat left after the clipping and amplitude rules (" + std::to_string(in_range) +
+                           " between the length limits)", "unclipped beats of ordinary amplitude");
+
+  auto overall = average(filtered, result.beats, candidates, config);
+  if (!overall)
+    fail_data("beats", "no beat with a correlation of at least " + format("%g", config.align.min_correlation) +
+                           " with the median waveform (of " + std::to_string(candidates.size()) + ")",
+              "beats that resemble each other");
+  result.overall = std::move(*overall);
+  std::vector<double> kept_lengths;
+  for (const Beat& b : result.beats)
+    if (b.status == BeatStatus::kept) kept_lengths.push_back(b.length_s);
+  result.median_beat_s = detail::median(kept_lengths);
+  result.heart_rate_bpm = 60.0 / result.median_beat_s;
+
+  // Epochs: the same steps 4-8 on the beats that start in each window.
+  if (config.epoch_s > 0) {
+    for (double from = 0; from < duration; from += config.epoch_s) {
+      Epoch epoch;
+      epoch.start_s = from;
+      epoch.end_s = std::min(duration, from + config.epoch_s);
+      std::vector<std::size_t> inside;
+      for (const Beat& b : result.beats)
+        if (b.start_s >= epoch.start_s && b.start_s < from + config.epoch_s) ++epoch.beats;
+      for (std::size_t k : candidates)
+        if (result.beats[k].start_s >= epoch.start_s && result.beats[k].start_s < from + config.epoch_s)
+          inside.push_back(k);
+      if (inside.size() < rules.min_beats) {
+        epoch.note = std::to_string(inside.size()) + " usable beats; need at least " + std::to_string(rules.min_beats);
+      } else {
+        auto beats = result.beats;
+        epoch.result = average(filtered, beats, inside, config);
+        if (epoch.result) epoch.kept = epoch.result->count;
+        else epoch.note = "no beat correlates with the window's median waveform";
+      }
+      result.epochs.push_back(std::move(epoch));
+    }
+  }
+  return result;
+}
+
+std::vector<std::size_t> reference_peaks(std::span<const double> reference, double fs_hz, const ReferenceConfig& config) {
+  switch (config.kind) {
+    case ReferenceKind::pulse: return pulse_peaks(reference, fs_hz, config.pulse);
+    case ReferenceKind::ecg: return ecg_r_peaks(reference, fs_hz, config.ecg);
+    case ReferenceKind::peaks: break;
+  }
+  std::vector<std::size_t> peaks;
+  for (std::size_t k = 0; k < config.peak_times_s.size(); ++k) {
+    const double t = config.peak_times_s[k];
+    if (!std::isfinite(t) || t < 0)
+      fail_data("peak time " + std::to_string(k + 1), format("%g s", t), "a time of at least 0 s");
+    peaks.push_back(static_cast<std::size_t>(std::llround(t * fs_hz)));
+  }
+  return peaks;
+}
+
+TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config) {
+  check_config(config);
+  const std::string source = recording.source.filename().string();
+  const auto& acc_channel = recording.channel(config.acc_channel);
+  const std::string acc_where = source + ": channel '" + acc_channel.name + "'";
+  const double fs = acc_channel.rate_hz;
+  if (!(fs > 0)) fail_data(acc_where, format("a rate of %g Hz", fs), "a positive sample rate");
+  auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
+  fill_gaps(acc.samples, acc.clipped, acc_where);
+  check_not_flat(acc.samples, acc_where);
+  if (acc.clipped_fraction > 0.5)
+    fail_data(acc_where, format("%.0f%% of the samples clipped (saturated)", 100 * acc.clipped_fraction),
+              "a channel within its range most of the time");
+  const double min_duration = config.outliers.max_beat_s * double(config.outliers.min_beats + 1);
+  if (acc_channel.duration_s() < 2.0 * config.outliers.min_beat_s * double(config.outliers.min_beats) ||
+      acc.samples.size() < 64)
+    fail_data(acc_where, format("a recording of %.1f s", acc_channel.duration_s()),
+              "at least a few beats: " + std::to_string(config.outliers.min_beats) + " beats need about " +
+                  format("%.0f s", std::min(min_duration, 12.0 * double(config.outliers.min_beats) / 10.0)) +
+                  " or more");
+
+  std::vector<std::size_t> peaks;
+  if (config.reference.kind == ReferenceKind::peaks) {
+    peaks = reference_peaks({}, fs, config.reference);
+    for (std::size_t k = 0; k < peaks.size(); ++k)
+      if (peaks[k] >= acc.samples.size() || (k > 0 && peaks[k] <= peaks[k - 1]))
+        fail_data("peak time " + std::to_string(k + 1), format("%.6g s", config.reference.peak_times_s[k]),
+                  "increasing times within the recording's " + format("%.3f s", acc_channel.duration_s()));
+  } else {
+    const auto& ref_channel = recording.channel(config.reference_channel);
+    const std::string ref_where = source + ": channel '" + ref_channel.name + "'";
+    if (std::abs(ref_channel.rate_hz - fs) > 1e-9 * fs || ref_channel.samples.size() != acc_channel.samples.size())
+      fail_data(ref_where, format("%g Hz", ref_channel.rate_hz) + ", " + std::to_string(ref_channel.samples.size()) +
+                               " samples",
+                "the rate and length of '" + acc_channel.name + "' (" + format("%g Hz", fs) + ", " +
+                    std::to_string(acc_channel.samples.size()) + " samples)");
+    std::vector<double> reference = ref_channel.samples;
+    std::vector<std::uint8_t> gaps;
+    fill_gaps(reference, gaps, ref_where);
+    check_not_flat(reference, ref_where);
+    peaks = reference_peaks(reference, fs, config.reference);
+  }
+  detail::bandpass_in_place(acc.samples, fs, config.bandpass);
+  auto result = build_template(acc.samples, fs, acc.clipped, peaks, config);
+  result.unit = acc.unit;
+  result.calibrated = acc.calibrated;
+  return result;
+}
+
+}  // namespace bcg::dsp

@@ -1,0 +1,16 @@
+// Order statistics the stages share (numpy's conventions).
+#pragma once
+
+#include <span>
+#include <vector>
+
+namespace bcg::dsp::detail {
+
+/// numpy.median: the mean of the two middle values for an even count; NaN when empty.
+double median(std::span<const double> x);
+/// numpy.percentile with linear interpolation (its default), q in [0, 100].
+double percentile(std::span<const double> x, double q);
+/// 1.4826 x the median absolute deviation: the SD of a normal sample, robustly.
+double robust_sd(std::span<const double> x);
+
+}  // namespace bcg::dsp::detail

@@ -1,0 +1,79 @@
+// Per-beat steps: resampling against scipy.signal.resample, the lag of the
+// normalised cross-correlation against scipy.signal.correlate
+// (tests/fixtures/dsp/waveforms.json), integration against closed forms.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "bcg/dsp/waveforms.hpp"
+#include "test_dsp_support.hpp"
+
+namespace {
+
+const nlohmann::json& fixture() {
+  static const auto json = bcg::test::read_json(bcg::test::dsp_fixture("waveforms.json"));
+  return json;
+}
+
+TEST(DspWaveforms, FourierResampleEqualsScipy) {
+  for (const auto& c : fixture()["resample"]) {
+    const std::vector<double> x = c["x"], expected = c["y"];
+    const auto y = bcg::dsp::resample_fourier(x, c["n"]);
+    EXPECT_LE(bcg::test::max_abs_difference(y, expected), 1e-10 * bcg::test::peak_abs(expected))
+        << x.size() << " -> " << c["n"];
+  }
+}
+
+TEST(DspWaveforms, LinearResampleInterpolatesOnTheSameGrid) {
+  // Closed form: a straight line stays on the line, the closing sample included.
+  std::vector<double> x(10);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = 2.0 * double(i);
+  const double end = 20.0;
+  const auto y = bcg::dsp::resample_linear(x, 25, &end);
+  ASSERT_EQ(y.size(), 25u);
+  for (std::size_t j = 0; j < y.size(); ++j) EXPECT_NEAR(y[j], 2.0 * double(j) * 10.0 / 25.0, 1e-12);
+}
+
+TEST(DspWaveforms, LagAndCorrelationEqualScipyCorrelate) {
+  for (const auto& c : fixture()["lag"]) {
+    const std::vector<double> w = c["w"], r = c["r"];
+    const auto fit = bcg::dsp::best_lag(w, r);
+    EXPECT_EQ(fit.lag, c["lag"].get<long>());
+    EXPECT_NEAR(fit.correlation, c["correlation"].get<double>(), 1e-12);
+  }
+}
+
+TEST(DspWaveforms, ShiftCircularUndoesARoll) {
+  const std::vector<double> w{1, 2, 3, 4, 5};
+  EXPECT_EQ(bcg::dsp::shift_circular(w, 2), (std::vector<double>{3, 4, 5, 1, 2}));
+  EXPECT_EQ(bcg::dsp::shift_circular(w, -1), (std::vector<double>{5, 1, 2, 3, 4}));
+}
+
+TEST(DspWaveforms, IntegrationOfACosineGivesSineAndMinusCosine) {
+  // a = cos(wt) over one period: v = sin(wt)/w, d = -cos(wt)/w^2 (zero mean,
+  // no drift), to the trapezoid rule's O(dt^2).
+  const std::size_t n = 800;
+  const double dt = 0.001, w = 2 * std::numbers::pi / (double(n) * dt);
+  std::vector<double> a(n);
+  for (std::size_t i = 0; i < n; ++i) a[i] = std::cos(w * double(i) * dt);
+  const auto v = bcg::dsp::integrate_periodic(a, dt);
+  const auto d = bcg::dsp::integrate_periodic(v, dt);
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_NEAR(v[i], std::sin(w * double(i) * dt) / w, 2e-3 / w);
+    EXPECT_NEAR(d[i], -std::cos(w * double(i) * dt) / (w * w), 5e-3 / (w * w));
+  }
+}
+
+TEST(DspWaveforms, IntegrationRemovesTheDriftOfAnOffset) {
+  // a = c + cos(wt): the constant c cannot belong to one period of a periodic
+  // acceleration (it would make v grow); v is the cosine's sin(wt)/w alone.
+  const std::size_t n = 1000;
+  const double dt = 0.0008, w = 2 * std::numbers::pi / (double(n) * dt);
+  std::vector<double> a(n);
+  for (std::size_t i = 0; i < n; ++i) a[i] = 0.7 + std::cos(w * double(i) * dt);
+  const auto v = bcg::dsp::integrate_periodic(a, dt);
+  for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(v[i], std::sin(w * double(i) * dt) / w, 1e-4 / w);
+}
+
+}  // namespace
