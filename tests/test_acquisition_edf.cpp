@@ -136,8 +136,11 @@ const PlusSignal plus_signals[] = {
 constexpr double plus_record_s = 0.5;
 constexpr int plus_records = 10;
 
-void write_edf_plus(const std::filesystem::path& path) {
-  const int h = edfopen_file_writeonly(path.c_str(), EDFLIB_FILETYPE_EDFPLUS, 2);
+// BDF+ keeps the signals' physical ranges with 24-bit digital ones.
+constexpr int bdf_dmin = -8388608, bdf_dmax = 8388607;
+
+void write_edf_plus(const std::filesystem::path& path, bool bdf = false) {
+  const int h = edfopen_file_writeonly(path.c_str(), bdf ? EDFLIB_FILETYPE_BDFPLUS : EDFLIB_FILETYPE_EDFPLUS, 2);
   ASSERT_GE(h, 0);
   ASSERT_EQ(edf_set_datarecord_duration(h, int(plus_record_s * 100000)), 0);  // units of 10 us
   for (int s = 0; s < 2; ++s) {
@@ -145,8 +148,8 @@ void write_edf_plus(const std::filesystem::path& path) {
     ASSERT_EQ(edf_set_samplefrequency(h, s, p.samples_per_record), 0);
     ASSERT_EQ(edf_set_physical_minimum(h, s, p.pmin), 0);
     ASSERT_EQ(edf_set_physical_maximum(h, s, p.pmax), 0);
-    ASSERT_EQ(edf_set_digital_minimum(h, s, p.dmin), 0);
-    ASSERT_EQ(edf_set_digital_maximum(h, s, p.dmax), 0);
+    ASSERT_EQ(edf_set_digital_minimum(h, s, bdf ? bdf_dmin : p.dmin), 0);
+    ASSERT_EQ(edf_set_digital_maximum(h, s, bdf ? bdf_dmax : p.dmax), 0);
     ASSERT_EQ(edf_set_label(h, s, p.label), 0);
     ASSERT_EQ(edf_set_physical_dimension(h, s, p.unit), 0);
   }
@@ -205,6 +208,23 @@ TEST(EdfReader, EdfPlusTwoRatesWithinOneDigitalStepAndAnnotations) {
   EXPECT_EQ(meta.comments[0].text, "cuff inflated");
   EXPECT_NEAR(meta.comments[1].time_s, 4.0, 1e-9);
   EXPECT_EQ(meta.comments[1].text, "Bewegung \xC3\xBC" "ber 2 s");
+}
+
+TEST(EdfReader, BdfPlusFoundByItsMagicWithin24BitSteps) {
+  ScratchDir dir;
+  const auto path = dir / "plus.dat";  // no telling extension: the header decides
+  ASSERT_NO_FATAL_FAILURE(write_edf_plus(path, true));
+  const auto rec = acq::read(path);
+  EXPECT_EQ(rec.format, "bdf+");
+  ASSERT_EQ(rec.channels.size(), 2u);
+  for (std::size_t c = 0; c < 2; ++c) {
+    const auto& p = plus_signals[c];
+    const auto& ch = rec.channels[c];
+    const double step = (p.pmax - p.pmin) / (double(bdf_dmax) - bdf_dmin);
+    for (std::size_t i = 0; i < ch.samples.size(); ++i)
+      ASSERT_NEAR(ch.samples[i], p.value(double(i) / ch.rate_hz), step) << c << " " << i;
+  }
+  EXPECT_EQ(rec.metadata.comments.size(), 2u);
 }
 
 TEST(EdfReader, ChannelNamesFromTheCommandLineReplaceLabelsWhichStayAliases) {
@@ -274,6 +294,15 @@ TEST(EdfReaderBadInput, DiscontinuousEdfPlusIsRefusedWithTheReason) {
   bytes[196] = 'D';
   bcg::test::write_text(path, bytes);
   expect_one_line_error(run_bcg({"info", path.string()}), 1, {"plus.edf", "EDF+D", "discontinuous"});
+}
+
+TEST(EdfReaderBadInput, Latin1PatientFieldIsTakenForEdfAndRefusedNamingTheByte) {
+  ScratchDir dir;
+  const auto path = dir / "latin1.rec";
+  std::string bytes = plain_edf(plain_signals, 1, "1");
+  bytes[8 + 22] = char(0xE9);  // an e-acute in the patient field, against the spec
+  bcg::test::write_text(path, bytes);
+  expect_one_line_error(run_bcg({"info", path.string()}), 1, {"latin1.rec", "0xE9", "offset 30", "ASCII"});
 }
 
 TEST(EdfReaderBadInput, ChannelCountMismatchIsAUsageError) {

@@ -45,12 +45,25 @@ std::string trimmed(const char* text) {
   return s;
 }
 
-// The fixed part of an EDF header, for saying what is wrong when edflib only
-// says "format errors" (EDF spec: 8 version, 80+80 ids, 8 date, 8 time,
+std::optional<std::string> non_ascii_byte(const std::string& header, std::size_t from) {
+  for (std::size_t i = from; i < header.size(); ++i) {
+    const auto c = static_cast<unsigned char>(header[i]);
+    if (c < 32 || c > 126) {
+      char found[64];
+      std::snprintf(found, sizeof found, "byte 0x%02X at header offset %zu", unsigned(c), i);
+      return std::string(found) + " (EDF headers are printable ASCII; edflib refuses others)";
+    }
+  }
+  return std::nullopt;
+}
+
+// What is wrong with a header edflib only calls "format errors", for the
+// common faults: a non-ASCII byte, a count that is not a number, a size that
+// disagrees with the file (EDF spec: 8 version, 80+80 ids, 8 date, 8 time,
 // 8 header bytes, 44 reserved, 8 records, 8 record duration, 4 signals; then
 // per signal 16 label, 80 transducer, 8 unit, 4x8 min/max, 80 prefilter,
 // 8 samples per record, 32 reserved).
-std::optional<std::string> explain_size_mismatch(const std::filesystem::path& path) {
+std::optional<std::string> explain_format_error(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(256, '\0');
   in.read(head.data(), 256);
@@ -63,6 +76,7 @@ std::optional<std::string> explain_size_mismatch(const std::filesystem::path& pa
     return value;
   };
   const bool bdf = static_cast<unsigned char>(head[0]) == 0xFF;
+  if (auto byte = non_ascii_byte(head, bdf ? 1 : 0)) return byte;
   const auto header_bytes = field(184, 8), records = field(236, 8), signals = field(252, 4);
   const auto not_a_number = [&](std::size_t offset, std::size_t length, const char* what) {
     return "'" + trimmed(head.substr(offset, length).c_str()) + "' as the " + what + " (header bytes " +
@@ -80,6 +94,7 @@ std::optional<std::string> explain_size_mismatch(const std::filesystem::path& pa
   in.read(head.data() + 256, *header_bytes - 256);
   if (in.gcount() != *header_bytes - 256)
     return "a file that ends inside its " + std::to_string(*header_bytes) + "-byte header";
+  if (auto byte = non_ascii_byte(head, 256)) return byte;
   long long samples_per_record = 0;
   const std::size_t samples_field = 256 + std::size_t(*signals) * 216;
   for (long long s = 0; s < *signals; ++s) {
@@ -105,13 +120,13 @@ std::optional<std::string> explain_size_mismatch(const std::filesystem::path& pa
   switch (code) {
     case EDFLIB_NO_SUCH_FILE_OR_DIRECTORY: fail_data(file, "no such file, or one that cannot be opened", "a readable recording");
     case EDFLIB_FILE_CONTAINS_FORMAT_ERRORS:
-      if (auto reason = explain_size_mismatch(path)) fail_data(file, *reason, expected);
+      if (auto reason = explain_format_error(path)) fail_data(file, *reason, expected);
       fail_data(file, "an EDF header with format errors (edflib: EDFLIB_FILE_CONTAINS_FORMAT_ERRORS)", expected);
     case EDFLIB_FILE_IS_DISCONTINUOUS:
       fail_data(file, "an EDF+D/BDF+D file (discontinuous data records)",
                 "a continuous EDF, EDF+C, BDF or BDF+C file (edflib does not read discontinuous ones)");
     case EDFLIB_FILE_READ_ERROR:
-      if (auto reason = explain_size_mismatch(path)) fail_data(file, *reason, expected);
+      if (auto reason = explain_format_error(path)) fail_data(file, *reason, expected);
       fail_data(file, "a read error (edflib: EDFLIB_FILE_READ_ERROR)", expected);
     case EDFLIB_MALLOC_ERROR: fail_data(file, "not enough memory to open it (edflib: EDFLIB_MALLOC_ERROR)", expected);
     case EDFLIB_MAXFILES_REACHED: fail_data(file, "too many EDF files open at once (edflib)", "fewer open files");

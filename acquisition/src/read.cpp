@@ -27,11 +27,16 @@ bool starts_with(std::string_view s, std::string_view prefix) {
   return s.size() >= prefix.size() && s.substr(0, prefix.size()) == prefix;
 }
 
-// EDF's header starts with the version "0" padded to 8 bytes, then ASCII.
+// EDF's header starts with the version "0" padded to 8 bytes, then ASCII;
+// BDF's with 0xFF "BIOSEMI". Some writers put Latin-1 letters in the patient
+// and recording fields against the spec, so bytes 8-167 need only be free of
+// control characters; the date, time and count fields (168-255) are ASCII.
 bool looks_like_edf(std::string_view head) {
-  if (head.size() < 256 || !starts_with(head, "0       ")) return false;
-  return std::all_of(head.begin(), head.begin() + 256,
-                     [](unsigned char c) { return c >= 32 && c < 127; });
+  if (head.size() < 256) return false;
+  if (!starts_with(head, "0       ") && !starts_with(head, "\xFF" "BIOSEMI")) return false;
+  const auto printable = [](unsigned char c) { return c >= 32 && c < 127; };
+  return std::all_of(head.begin() + 8, head.begin() + 168, [](unsigned char c) { return c >= 32 && c != 127; }) &&
+         std::all_of(head.begin() + 168, head.begin() + 256, printable);
 }
 
 bool looks_like_sound(std::string_view head) {
