@@ -1,9 +1,5 @@
 file(GLOB BCG_COMPARE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(NOT BCG_COMPARE_SOURCES)
-  add_library(bcg_compare INTERFACE)
-  return()
-endif()
 add_library(bcg_compare ${BCG_COMPARE_SOURCES})
 target_include_directories(bcg_compare PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-                                    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bcg_compare PUBLIC bcg_error)
+                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(bcg_compare PUBLIC bcg_error PRIVATE nlohmann_json::nlohmann_json)
