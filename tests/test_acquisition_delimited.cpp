@@ -1,0 +1,358 @@
+// acquisition: the CSV/TSV reader. Expected values are the ones each test
+// writes into its file (exact round trips through %.17g), closed forms
+// (a line interpolates onto itself), and numpy.interp fixtures made by
+// tests/fixtures/text/make_text_fixtures.py.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "bcg/acquisition.hpp"
+#include "support.hpp"
+#include "text_reader_checks.hpp"
+
+namespace acq = bcg::acquisition;
+namespace fs = std::filesystem;
+using bcg::test::expect_info_fails;
+using bcg::test::expect_mentions;
+using bcg::test::read_error;
+using bcg::test::ScratchDir;
+using bcg::test::write_text;
+
+namespace {
+
+std::string full(double x) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%.17g", x);
+  return text;
+}
+
+// A deterministic signal with all 17 digits in use.
+double sample_value(std::size_t i, std::size_t channel) {
+  return std::sin(0.37 * double(i) + double(channel)) * (1.0 + double(channel)) + 1e-3 * double(i % 7);
+}
+
+nlohmann::json load_json(const fs::path& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+}  // namespace
+
+TEST(Delimited, RoundTripIsExactAndTheTimeColumnGivesTheRate) {
+  ScratchDir dir;
+  const double rate = 250.0;
+  std::string text = "t,acc_y_V,acc [g],bp (mmHg),ppg\n";
+  const std::size_t n = 500;
+  for (std::size_t i = 0; i < n; ++i) {
+    text += full(double(i) / rate);
+    for (std::size_t c = 0; c < 4; ++c) {
+      text += ',';
+      text += full(sample_value(i, c));
+    }
+    text += '\n';
+  }
+  write_text(dir / "r.csv", text);
+  const auto rec = acq::read(dir / "r.csv");
+  EXPECT_EQ(rec.format, "csv");
+  ASSERT_EQ(rec.channels.size(), 4u);
+  for (std::size_t c = 0; c < 4; ++c) {
+    const auto& ch = rec.channels[c];
+    EXPECT_NEAR(ch.rate_hz, rate, 1e-9);
+    ASSERT_EQ(ch.samples.size(), n);
+    for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(ch.samples[i], sample_value(i, c)) << c << " " << i;
+    EXPECT_EQ(ch.block_starts, std::vector<std::size_t>{0});
+  }
+  // Names as written; units from suffixes and brackets; both names answer.
+  EXPECT_EQ(rec.channels[0].name, "acc_y_V");
+  EXPECT_EQ(rec.channels[0].unit, "V");
+  EXPECT_EQ(&rec.channel("acc_y"), &rec.channels[0]);
+  EXPECT_EQ(rec.channels[1].name, "acc [g]");
+  EXPECT_EQ(rec.channels[1].unit, "g");
+  EXPECT_EQ(&rec.channel("acc"), &rec.channels[1]);
+  EXPECT_EQ(rec.channels[2].unit, "mmHg");
+  EXPECT_EQ(&rec.channel("bp"), &rec.channels[2]);
+  EXPECT_EQ(rec.channels[3].name, "ppg");
+  EXPECT_EQ(rec.channels[3].unit, "");
+  EXPECT_DOUBLE_EQ(rec.duration_s(), double(n) / rate);
+}
+
+TEST(Delimited, EveryDelimiterIsSniffed) {
+  ScratchDir dir;
+  struct Case {
+    const char* name;
+    std::string text;
+    std::string delimiter;
+  };
+  const Case cases[] = {
+      {"comma.csv", "time,a,b\n0,1.5,-2\n0.01,2.5,-3\n0.02,3.5,-4\n", "comma"},
+      {"tab.tsv", "time\ta\tb\n0\t1.5\t-2\n0.01\t2.5\t-3\n0.02\t3.5\t-4\n", "tab"},
+      // European Excel: ';' between fields because ',' is the decimal point.
+      {"semicolon.csv", "time;a;b\n0;1,5;-2\n0,01;2,5;-3\n0,02;3,5;-4\n", "semicolon"},
+      {"spaces.txt", "  time    a   b\n 0   1.5  -2\n0.01 2.5 -3\n   0.02\t3.5  -4  \n", "whitespace"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    write_text(dir / c.name, c.text);
+    const auto rec = acq::read(dir / c.name);
+    EXPECT_EQ(rec.metadata.other.at("delimiter"), c.delimiter);
+    ASSERT_EQ(rec.channels.size(), 2u);
+    EXPECT_EQ(rec.channels[0].name, "a");
+    EXPECT_EQ(rec.channels[0].samples, (std::vector<double>{1.5, 2.5, 3.5}));
+    EXPECT_EQ(rec.channels[1].samples, (std::vector<double>{-2, -3, -4}));
+    EXPECT_NEAR(rec.channels[0].rate_hz, 100.0, 1e-9);
+  }
+}
+
+TEST(Delimited, TimeUnitFromTheHeaderOrTheOption) {
+  ScratchDir dir;
+  // Steps of 2 in the column's unit: 500 Hz in ms, 0.5 MHz in us, 0.5 Hz in s.
+  const std::pair<std::string, double> headers[] = {
+      {"time_ms", 500.0}, {"t [ms]", 500.0}, {"T_MS", 500.0}, {"time (us)", 5e5}, {"\"Time (s)\"", 0.5},
+      {"t_s", 0.5},       {"timestamp_ms", 500.0}};
+  for (const auto& [header, rate] : headers) {
+    SCOPED_TRACE(header);
+    write_text(dir / "t.csv", header + ",x\n10,1\n12,2\n14,3\n16,4\n");
+    acq::ReadOptions ms;
+    ms.time_unit = "ms";  // a header's own unit wins over the option
+    for (const auto& options : {acq::ReadOptions{}, ms}) {
+      const auto rec = acq::read(dir / "t.csv", options);
+      ASSERT_EQ(rec.channels.size(), 1u);
+      EXPECT_EQ(rec.channels[0].name, "x");
+      EXPECT_NEAR(rec.channels[0].rate_hz, rate, rate * 1e-12);
+    }
+  }
+  // A bare column is in seconds unless told otherwise.
+  write_text(dir / "bare.csv", "t,x\n0,1\n0.004,2\n0.008,3\n");
+  EXPECT_NEAR(acq::read(dir / "bare.csv").channels[0].rate_hz, 250.0, 1e-9);
+  write_text(dir / "bare_ms.csv", "t,x\n0,1\n4,2\n8,3\n");
+  acq::ReadOptions ms;
+  ms.time_unit = "ms";
+  EXPECT_NEAR(acq::read(dir / "bare_ms.csv", ms).channels[0].rate_hz, 250.0, 1e-9);
+  // Not time columns: "temp" and "t_core" are signals, so --fs gives the rate.
+  write_text(dir / "temp.csv", "temp,t_core\n36.5,37.0\n36.6,37.1\n");
+  acq::ReadOptions fs;
+  fs.fs_hz = 2.0;
+  const auto rec = acq::read(dir / "temp.csv", fs);
+  ASSERT_EQ(rec.channels.size(), 2u);
+  EXPECT_EQ(rec.channels[1].name, "t_core");
+  EXPECT_EQ(rec.channels[1].rate_hz, 2.0);
+}
+
+TEST(Delimited, BomCrlfQuotesCommentsAndTrailingEmptyLines) {
+  ScratchDir dir;
+  write_text(dir / "excel.csv",
+             "\xEF\xBB\xBF# exported by a logger\r\n# second note\r\n"
+             "\"time_ms\",\"acc, raw [mV]\",\"say \"\"hi\"\"\"\r\n"
+             "0,\"1.25\",3\r\n1,-2.5e-3,4\r\n# a note among the rows\r\n2,+7,5\r\n\r\n\r\n  \r\n");
+  const auto rec = acq::read(dir / "excel.csv");
+  ASSERT_EQ(rec.channels.size(), 2u);
+  EXPECT_EQ(rec.channels[0].name, "acc, raw [mV]");
+  EXPECT_EQ(rec.channels[0].unit, "mV");
+  EXPECT_EQ(&rec.channel("acc, raw"), &rec.channels[0]);
+  EXPECT_EQ(rec.channels[1].name, "say \"hi\"");
+  EXPECT_EQ(rec.channels[0].samples, (std::vector<double>{1.25, -2.5e-3, 7}));
+  EXPECT_EQ(rec.channels[1].samples, (std::vector<double>{3, 4, 5}));
+  EXPECT_NEAR(rec.channels[0].rate_hz, 1000.0, 1e-9);
+}
+
+TEST(Delimited, OldMacLineEndsAndATrailingDelimiter) {
+  ScratchDir dir;
+  write_text(dir / "mac.csv", "t,a\r0,1\r0.5,2\r1,3");
+  EXPECT_EQ(acq::read(dir / "mac.csv").channels[0].samples, (std::vector<double>{1, 2, 3}));
+  write_text(dir / "trailing.csv", "t,a,b,\n0,1,2,\n1,3,4,\n");
+  const auto rec = acq::read(dir / "trailing.csv");
+  ASSERT_EQ(rec.channels.size(), 2u);
+  EXPECT_EQ(rec.channels[1].samples, (std::vector<double>{2, 4}));
+}
+
+TEST(Delimited, MissingValuesAreNaNAndCounted) {
+  ScratchDir dir;
+  write_text(dir / "gaps.csv", "t,a,b\n0,NaN,1\n0.1,nan,\n0.2,3,NA\n0.3,4,-nan\n");
+  const auto rec = acq::read(dir / "gaps.csv");
+  EXPECT_EQ(rec.channels[0].nan_count(), 2u);
+  EXPECT_EQ(rec.channels[1].nan_count(), 3u);
+  EXPECT_EQ(rec.channels[0].samples[2], 3.0);
+  const auto run = bcg::test::run_bcg({"info", (dir / "gaps.csv").string(), "--json"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto info = nlohmann::json::parse(run.out);
+  EXPECT_EQ(info["channels"][0]["nan"], 2);
+  EXPECT_EQ(info["channels"][1]["nan"], 3);
+  EXPECT_EQ(info["channels"][1]["samples"], 4);
+}
+
+TEST(Delimited, HeaderlessColumnsTakeTheGivenNamesAndRate) {
+  ScratchDir dir;
+  write_text(dir / "bare.txt", "1.5,2\n2.5,3\n3.5,4\n");
+  acq::ReadOptions options;
+  options.fs_hz = 1000;
+  options.channel_names = {"acc_x_V", "pulse"};
+  const auto rec = acq::read(dir / "bare.txt", options);
+  ASSERT_EQ(rec.channels.size(), 2u);
+  EXPECT_EQ(rec.channels[0].unit, "V");
+  EXPECT_EQ(rec.channels[1].name, "pulse");
+  EXPECT_EQ(rec.channels[0].samples, (std::vector<double>{1.5, 2.5, 3.5}));
+  EXPECT_EQ(read_error(dir / "bare.txt").exit_code(), 2);  // no rate
+}
+
+TEST(Delimited, AnAliasNeverHidesAnotherChannelsName) {
+  ScratchDir dir;
+  write_text(dir / "a.csv", "t,acc_V,acc,ppg_V,ppg [V]\n0,1,2,3,4\n1,1,2,3,4\n");
+  const auto rec = acq::read(dir / "a.csv");
+  EXPECT_EQ(rec.channel("acc").samples[0], 2.0);
+  EXPECT_EQ(rec.channel("acc_V").samples[0], 1.0);
+  EXPECT_TRUE(rec.channels[2].aliases.empty());  // "ppg" would name two channels
+  EXPECT_TRUE(rec.channels[3].aliases.empty());
+}
+
+TEST(Delimited, IrregularTimesAreRefusedUnlessResampled) {
+  ScratchDir dir;
+  // x = 3 + 2 t on irregular times: linear interpolation gives 3 + 2 t on the grid too.
+  const std::vector<double> t{0.0, 0.0101, 0.0199, 0.0302, 0.04, 0.0498, 0.06};
+  std::string text = "time_s,x_V\n";
+  for (double ti : t) {
+    text += full(ti);
+    text += ',';
+    text += full(3 + 2 * ti);
+    text += '\n';
+  }
+  write_text(dir / "jitter.csv", text);
+  const auto refused = read_error(dir / "jitter.csv");
+  EXPECT_EQ(refused.exit_code(), 1);
+  expect_mentions(refused.what(), {"jitter.csv:4:", "1 %"});  // the step from 0.0101 to 0.0199 ends on line 4
+
+  acq::ReadOptions options;
+  options.resample_irregular = true;
+  const auto rec = acq::read(dir / "jitter.csv", options);
+  const auto& x = rec.channels.at(0);
+  EXPECT_NEAR(x.rate_hz, 6 / 0.06, 1e-9);
+  ASSERT_EQ(x.samples.size(), t.size());
+  for (std::size_t k = 0; k < t.size(); ++k) EXPECT_NEAR(x.samples[k], 3 + 2 * (0.01 * double(k)), 1e-13) << k;
+  expect_mentions(rec.metadata.other.at("resampled"), {"interpolated linearly", "100 Hz"});
+
+  // A regular column is left as it is, flag or not.
+  write_text(dir / "regular.csv", "t,x\n0,5\n0.5,7\n1,6\n");
+  EXPECT_EQ(acq::read(dir / "regular.csv", options).channels[0].samples, (std::vector<double>{5, 7, 6}));
+  EXPECT_EQ(acq::read(dir / "regular.csv", options).metadata.other.count("resampled"), 0u);
+}
+
+TEST(Delimited, ResamplingMatchesNumpyInterp) {
+  const fs::path fixtures = fs::path(BCG_FIXTURE_DIR) / "text";
+  const auto expected = load_json(fixtures / "irregular_sine_expected.json");
+  acq::ReadOptions options;
+  options.resample_irregular = true;
+  const auto rec = acq::read(fixtures / "irregular_sine.csv", options);
+  for (const char* name : {"a_V", "b_V"}) {
+    const auto& ch = rec.channel(name);
+    EXPECT_NEAR(ch.rate_hz, expected["rate_hz"].get<double>(), 1e-9);
+    const auto values = expected[name].get<std::vector<double>>();
+    ASSERT_EQ(ch.samples.size(), values.size());
+    for (std::size_t k = 0; k < values.size(); ++k) EXPECT_NEAR(ch.samples[k], values[k], 1e-12) << name << k;
+  }
+}
+
+TEST(Delimited, TheRealSensSmartTechFilesReadInMillisecondsWhenResampled) {
+  BCG_REQUIRE_REAL_DATA(real);
+  const auto expected = load_json(fs::path(BCG_FIXTURE_DIR) / "text" / "senssmarttech_expected.json");
+  for (const char* name : {"10_18-12-33_acc.csv", "10_18-12-33_ppg.csv"}) {
+    SCOPED_TRACE(name);
+    const fs::path file = real / "senssmarttech" / name;
+    const bcg::test::FileState before(file);
+    acq::ReadOptions options;
+    options.time_unit = "ms";
+    options.resample_irregular = true;
+    const auto rec = acq::read(file, options);
+    const auto& e = expected[name];
+    const auto indices = e["indices"].get<std::vector<std::size_t>>();
+    for (const auto& [channel, values] : e["channels"].items()) {
+      const auto& ch = rec.channel(channel);
+      EXPECT_EQ(ch.samples.size(), e["samples"].get<std::size_t>());
+      EXPECT_NEAR(ch.rate_hz, e["rate_hz"].get<double>(), 1e-9);
+      for (std::size_t j = 0; j < indices.size(); ++j)
+        EXPECT_NEAR(ch.samples.at(indices[j]), values[j].get<double>(), 1e-9) << channel << " " << indices[j];
+    }
+    // Without resampling the jitter is refused; without the unit, the hint names --time-unit.
+    options.resample_irregular = false;
+    expect_mentions(read_error(file, options).what(), {"1 %", "median"});
+    const auto hint = read_error(file);
+    EXPECT_EQ(hint.exit_code(), 2);
+    expect_mentions(hint.what(), {"--time-unit ms", "'t'"});
+    expect_info_fails(file, 1, {file.string(), "1 %"}, {"--time-unit", "ms"});
+    expect_info_fails(file, 2, {"--time-unit ms"});
+    EXPECT_TRUE(before == bcg::test::FileState(file));
+  }
+}
+
+TEST(Delimited, BadInputNamesTheLineWhatWasFoundAndWhatWasExpected) {
+  ScratchDir dir;
+  struct Case {
+    const char* name;
+    std::string text;
+    int exit_code;
+    std::vector<std::string> parts;
+  };
+  std::string late_nul = "t,a\n";
+  for (int i = 0; late_nul.size() < 5000; ++i) late_nul += std::to_string(i) + ",1\n";
+  const std::size_t nul_offset = late_nul.size() + 5;  // after "9999,"
+  late_nul += "9999,";
+  late_nul += '\0';
+  late_nul += "\n";
+  const Case cases[] = {
+      {"word.csv", "t,acc,ppg\n0,1,2\n1,2,2\n2,abc,2\n", 1, {"word.csv:4:", "'abc'", "column 2", "'acc'", "a number"}},
+      {"inf.csv", "t,acc\n0,1\n1,inf\n", 1, {"inf.csv:3:", "'inf'", "column 2", "finite"}},
+      {"huge.csv", "t,acc\n0,1\n1,-1e999\n", 1, {"huge.csv:3:", "'-1e999'", "finite"}},
+      {"ragged.csv", "t,a,b\n0,1,2\n1,2\n", 1, {"ragged.csv:3:", "2 fields", "expected 3 fields"}},
+      {"header.csv", "# only\ntime,acc\n\n", 1, {"header.csv:2:", "no rows of samples"}},
+      {"comments.csv", "# a\n\n# b\n", 1, {"comments.csv", "header row"}},
+      {"gap.csv", "t,a\n0,1\n1,1\n2,1\n4,1\n", 1, {"gap.csv:5:", "1 %"}},
+      {"backwards.csv", "t,a\n0,1\n1,1\n0.5,1\n", 1, {"backwards.csv:4:", "increase"}},
+      {"twice.csv", "t,acc,acc\n0,1,2\n1,1,2\n", 1, {"twice.csv:1:", "'acc'", "columns 2 and 3", "unique"}},
+      {"unnamed.csv", "t,,b\n0,1,2\n1,1,2\n", 1, {"unnamed.csv:1:", "column 2", "a name"}},
+      {"notime.csv", "t,a\n0,1\n,2\n", 1, {"notime.csv:3:", "no time", "column 1"}},
+      {"onlytime.csv", "time\n0\n1\n", 1, {"onlytime.csv:1:", "only a time column"}},
+      {"nofs.csv", "acc,ppg\n1,2\n3,4\n", 2, {"nofs.csv:1:", "no time column", "--fs"}},
+      {"slow.csv", "t,acc\n0,1\n2,2\n4,3\n", 2, {"slow.csv:1:", "0.5 Hz", "--time-unit ms"}},
+      {"late_nul.csv", late_nul, 1, {"late_nul.csv:", "NUL", "offset " + std::to_string(nul_offset)}},
+      {"utf16.csv", std::string("\xFF\xFEt\0,\0a\0", 8), 1, {"utf16.csv:1:", "UTF-16"}},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path file = dir / c.name;
+    write_text(file, c.text);
+    const bcg::test::FileState before(file);
+    acq::ReadOptions csv;
+    csv.format = "csv";  // the UTF-16 file would otherwise go to the sound reader
+    const auto error = read_error(file, csv);
+    EXPECT_EQ(error.exit_code(), c.exit_code) << error.what();
+    for (const auto& part : c.parts) expect_mentions(error.what(), {part});
+    const std::vector<std::string> extra = c.name == std::string("utf16.csv") ? std::vector<std::string>{"--format", "csv"}
+                                                                              : std::vector<std::string>{};
+    expect_info_fails(file, c.exit_code, {c.parts.front()}, extra);
+    EXPECT_TRUE(before == bcg::test::FileState(file)) << "the input changed";
+  }
+}
+
+TEST(Delimited, BinaryForcedAsCsvAndBadOptions) {
+  ScratchDir dir;
+  write_text(dir / "blob.csv", std::string("t,a\n0,1\n\0\x01\x02", 11));
+  acq::ReadOptions csv;
+  csv.format = "csv";
+  expect_mentions(read_error(dir / "blob.csv", csv).what(), {"blob.csv:3:", "NUL", "offset 8"});
+  write_text(dir / "ok.csv", "t,a\n0,1\n1,2\n");
+  acq::ReadOptions odd;
+  odd.time_unit = "fortnight";
+  EXPECT_EQ(read_error(dir / "ok.csv", odd).exit_code(), 2);
+}
+
+TEST(Delimited, ReadingLeavesTheFileAsItWas) {
+  ScratchDir dir;
+  write_text(dir / "keep.csv", "\xEF\xBB\xBFtime_ms;acc_V\r\n0;1,5\r\n1;2,5\r\n");
+  const bcg::test::FileState before(dir / "keep.csv");
+  EXPECT_EQ(acq::read(dir / "keep.csv").channels[0].samples, (std::vector<double>{1.5, 2.5}));
+  EXPECT_EQ(bcg::test::run_bcg({"info", (dir / "keep.csv").string()}).exit_code, 0);
+  EXPECT_TRUE(before == bcg::test::FileState(dir / "keep.csv"));
+  EXPECT_EQ(fs::directory_iterator(dir.path())->path().filename(), "keep.csv");  // nothing written beside it
+}
