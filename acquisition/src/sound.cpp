@@ -210,17 +210,25 @@ void read_metadata(SNDFILE* file, int format, Metadata& metadata) {
     metadata.other["sample_scale"] = "integer codes divided by full scale: samples in [-1, 1)";
 }
 
-// A long recording's sample vectors are written once, front to back. Mapping
-// them with 2 MiB pages where the kernel allows it (transparent huge pages in
-// "madvise" mode) spares a page fault every 4 KiB, which is most of the cost
-// of reading a long file on a virtual machine. A hint only: failure is harmless.
-void advise_huge_pages(const std::vector<double>& samples) {
+// A long recording's sample vectors are written once, front to back, into
+// fresh memory, and the page faults of that first touch cost more than the
+// decoding (a fault every 4 KiB is slow on a virtual machine). Where Linux
+// allows, ask for 2 MiB pages and fault the reserved range in with one call.
+// Hints only: an older kernel refuses them and nothing changes.
+void prepare_fresh_memory(const std::vector<double>& samples) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr std::uintptr_t huge_page = std::uintptr_t(2) << 20;
+  const std::size_t bytes = samples.capacity() * sizeof(double);
+  if (bytes < (std::size_t(1) << 20)) return;  // not worth the calls
   const auto first = reinterpret_cast<std::uintptr_t>(samples.data());
-  const std::uintptr_t begin = (first + huge_page - 1) & ~(huge_page - 1);
-  const std::uintptr_t end = (first + samples.capacity() * sizeof(double)) & ~(huge_page - 1);
-  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  const auto inner = [&](std::uintptr_t alignment, int advice) {
+    const std::uintptr_t begin = (first + alignment - 1) & ~(alignment - 1);
+    const std::uintptr_t end = (first + bytes) & ~(alignment - 1);
+    if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, advice);
+  };
+  inner(std::uintptr_t(2) << 20, MADV_HUGEPAGE);
+#if defined(MADV_POPULATE_WRITE)
+  inner(std::uintptr_t(4096), MADV_POPULATE_WRITE);
+#endif
 #else
   (void)samples;
 #endif
@@ -272,7 +280,7 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
     auto& channel = recording.channels[c];
     channel.rate_hz = double(info.samplerate);
     channel.samples.reserve(std::size_t(reserve_frames));
-    advise_huge_pages(channel.samples);
+    prepare_fresh_memory(channel.samples);
     if (is_integer_encoding(info.format)) channel.range_min = -1.0, channel.range_max = 1.0;
     name_channel(channel, options.channel_names.empty() ? "channel_" + std::to_string(c + 1)
                                                         : options.channel_names[c]);
