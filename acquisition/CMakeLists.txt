@@ -7,4 +7,4 @@ add_library(bcg_acquisition ${BCG_ACQUISITION_SOURCES})
 target_include_directories(bcg_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bcg_acquisition PUBLIC bcg_error
-  PRIVATE PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib)
+  PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib)

@@ -187,3 +187,12 @@ TEST(Cli, InfoWithoutFileIsUsageAndMissingFileIsBadData) {
   EXPECT_EQ(missing.out, "");
   EXPECT_EQ(bcg::test::run_bcg({"no-such-command"}).exit_code, 2);
 }
+
+TEST(Checksum, Sha256OfKnownBytes) {
+  // FIPS 180-2, appendix B.1: SHA-256("abc").
+  bcg::test::ScratchDir dir;
+  bcg::test::write_text(dir / "abc", "abc");
+  EXPECT_EQ(acq::file_sha256(dir / "abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_THROW((void)acq::file_sha256(dir / "missing"), bcg::Error);
+}

@@ -128,6 +128,9 @@ std::vector<std::uint8_t> clipped_samples(const Channel& channel);
 /// Fraction of clipped samples, as clipped_samples() defines them.
 double clipped_fraction(const Channel& channel);
 
+/// The SHA-256 of a file's bytes, as 64 lowercase hex digits (provenance).
+std::string file_sha256(const std::filesystem::path& path);
+
 /// The unit a name's suffix carries (`acc_y_V` -> {"acc_y", "V"}); the
 /// known suffixes are _V, _mV, _uV, _g, _m_s2, _mmHg. None: {name, ""}.
 std::pair<std::string, std::string> split_unit_suffix(std::string_view name);
