@@ -16,6 +16,10 @@ option(BCG_BUILD_TESTS "Build the tests" ON)
 option(BCG_BUILD_BENCHMARKS "Build the benchmarks in tests/bench" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 warns falsely on "literal" + std::string at -O2 (GCC bug 105329).
+  add_compile_options(-Wno-restrict)
+endif()
 if(BCG_WERROR)
   add_compile_options(-Werror)
 endif()
