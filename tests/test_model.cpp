@@ -203,4 +203,218 @@ TEST(ModelTable2, VentricularFunctionWithinTwoPercent) {
   EXPECT_EQ(m.cycles, 8);
 }
 
+
+// Table 5 read as pressures (capacitor nodes) and volumes (ventricles), with
+// Table 3's capacitances: the total blood volume the circuit must conserve.
+TEST(ModelConservation, TotalVolumeIsTable5sAndStaysConstant) {
+  const double total = 71.27 + 0.13853688 * 73.5486 + 0.12078980 * 71.9746 + 0.21968142 * 71.9983 +
+                       0.17355893 * 71.9327 + 0.02062154 * 72.2213 + 0.8 * 80.9077 + 1.46 * 70.537 +
+                       20.0 * 3.3268 + 3.1638 + 0.09 * 13.4160 + 2.67 * 13.3920 + 46.7 * 11.2950 +
+                       0.03790125 * 70.9869 + 0.688 * 3.3268;
+  const Simulation& sim = baseline();
+  for (std::size_t i = 0; i < sim.time_s.size(); i += 97) {
+    double sum = 0;
+    for (const auto& v : sim.volume_ml) sum += v[i];
+    EXPECT_NEAR(sum, total, 1e-9 * total) << "t = " << sim.time_s[i];
+  }
+  EXPECT_LT(sim.metrics.volume_drift, 1e-6);
+  EXPECT_NEAR(sim.time_s.back(), 6.4, 1e-12);
+  EXPECT_EQ(sim.samples_per_cycle, 800u);
+}
+
+// dV/dt of each node is its inflow minus outflow: f_V rebuilt from the flows.
+TEST(ModelBcg, ExactVelocityEqualsFlowBalanceAndDifferences) {
+  const Circuit& circuit = default_circuit();
+  const Simulation& sim = baseline();
+  const auto range = sim.last_cycle();
+  double peak = 0;
+  for (std::size_t i = range.first; i < range.first + range.count; ++i) {
+    double fv = 0;
+    for (std::size_t k = 0; k < circuit.nodes.size(); ++k) {
+      if (!circuit.nodes[k].in_bcg) continue;
+      double dv = 0;
+      for (std::size_t b = 0; b < circuit.branches.size(); ++b) {
+        if (circuit.branches[b].to == k) dv += sim.flow_ml_s[b][i];
+        if (circuit.branches[b].from == k) dv -= sim.flow_ml_s[b][i];
+      }
+      fv += 1.05 * circuit.nodes[k].y_cm * dv;
+    }
+    EXPECT_NEAR(sim.fV_exact_g_cm_s[i], fv, 1e-9 * (1 + std::abs(fv)));
+    peak = std::max(peak, std::abs(fv));
+  }
+  // f_D = rho_b sum y_i V_i over the nine compartments of Table 1.
+  const std::size_t i = range.first + 123;
+  const std::vector<std::pair<std::size_t, double>> nine{{0, 0.5}, {1, -2}, {2, -7}, {3, 20}, {4, 35},
+                                                         {5, 45}, {9, 0.5}, {10, -5}, {13, -10}};
+  double fd = 0;
+  for (const auto& [node, y] : nine) fd += 1.05 * y * sim.volume_ml[node][i];
+  EXPECT_NEAR(sim.fD_g_cm[i], fd, 1e-9 * std::abs(fd));
+  // Central differences agree with the exact derivative to O(dt^2) away from
+  // the activation jumps (phase 0 and Ts), where f_D has a kink.
+  for (std::size_t r = 5; r + 3 < range.count; ++r) {
+    if (r > 395 && r < 405) continue;
+    const std::size_t j = range.first + r;
+    EXPECT_NEAR(sim.fV_g_cm_s[j], sim.fV_exact_g_cm_s[j], 2e-3 * peak) << "t = " << sim.time_s[j];
+  }
+  double rms = 0, diff = 0;
+  for (std::size_t r = 5; r + 5 < range.count; ++r) {
+    if (r > 395 && r < 405) continue;
+    const std::size_t j = range.first + r;
+    rms += sim.fA_exact_dyne[j] * sim.fA_exact_dyne[j];
+    diff += std::pow(sim.fA_dyne[j] - sim.fA_exact_dyne[j], 2);
+  }
+  EXPECT_LT(std::sqrt(diff / rms), 0.05);
+}
+
+TEST(ModelSolver, TighterToleranceGivesTheSameResult) {
+  SimulationConfig tight;
+  tight.rtol = 1e-8;
+  const Metrics a = baseline().metrics;
+  const Metrics b = simulate(default_circuit(), default_circuit().parameters, tight).metrics;
+  for (auto [x, y] : {std::pair{a.left.EDV, b.left.EDV}, {a.left.ESV, b.left.ESV}, {a.right.EDV, b.right.EDV},
+                      {a.right.ESV, b.right.ESV}, {a.aortic_systolic, b.aortic_systolic},
+                      {a.aortic_diastolic, b.aortic_diastolic}, {a.left.EDP, b.left.EDP}})
+    EXPECT_NEAR(x, y, 1e-3 * std::abs(y));
+}
+
+TEST(ModelSolver, SteadyRunIsPeriodic) {
+  SimulationConfig config;
+  config.steady = true;
+  const Simulation sim = simulate(default_circuit(), default_circuit().parameters, config);
+  EXPECT_GE(sim.metrics.cycles, 2);
+  const std::size_t end = sim.time_s.size() - 1, start = end - sim.samples_per_cycle;
+  for (std::size_t k = 0; k < sim.volume_ml.size(); ++k)
+    EXPECT_NEAR(sim.volume_ml[k][end], sim.volume_ml[k][start], 1e-4 * sim.volume_ml[k][end]) << sim.node_names[k];
+  EXPECT_EQ(sim.time_s.size(), static_cast<std::size_t>(sim.metrics.cycles) * 800 + 1);
+}
+
+// Physiological aortic pressure (the paper's Fig. 2 ascending aorta, about 130/73 mmHg).
+TEST(ModelPressure, AorticPressureIsPhysiological) {
+  const Metrics& m = baseline().metrics;
+  EXPECT_NEAR(m.aortic_systolic, 130, 6);
+  EXPECT_NEAR(m.aortic_diastolic, 73, 5);
+  EXPECT_GT(m.aortic_mean, m.aortic_diastolic);
+  EXPECT_LT(m.aortic_mean, m.aortic_systolic);
+}
+
+// Section IV-C, Figs. 8 and 9.
+TEST(ModelHeartFailure, TrendsOfSectionIVC) {
+  const Circuit& circuit = default_circuit();
+  Parameters hfref = circuit.parameters, hfpef = circuit.parameters;
+  apply_preset(hfref, "hfref:75");
+  apply_preset(hfpef, "hfpef:75");
+  EXPECT_NEAR(hfref.get("qL"), 0.25 * 2 * M_PI, 1e-12);
+  EXPECT_NEAR(hfpef.get("ELD"), 0.07, 1e-12);
+  const Metrics base = baseline().metrics;
+  for (const auto* p : {&hfref, &hfpef}) {
+    const Metrics m = simulate(circuit, *p).metrics;
+    EXPECT_LT(m.left.CO, base.left.CO);
+    EXPECT_LT(m.left.SV, base.left.SV);
+    EXPECT_GT(m.left.EDP, base.left.EDP);
+    EXPECT_GT(m.pulmonary_artery_EDP, base.pulmonary_artery_EDP);
+    if (p == &hfref) EXPECT_LT(m.left.EF, base.left.EF - 15);
+    else EXPECT_NEAR(m.left.EF, base.left.EF, 5);
+  }
+}
+
+TEST(ModelInput, BadParametersNameTheParameter) {
+  const Circuit& circuit = default_circuit();
+  auto message = [&](const char* name, double value) {
+    Parameters p = circuit.parameters;
+    try {
+      p.set(name, value);
+      simulate(circuit, p);
+    } catch (const bcg::Error& e) {
+      EXPECT_EQ(e.kind(), bcg::ErrorKind::bad_data);
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("R1", -1).find("R1"), std::string::npos);
+  EXPECT_NE(message("C7", 0).find("C7"), std::string::npos);
+  EXPECT_NE(message("L9", -0.1).find("L9"), std::string::npos);
+  EXPECT_NE(message("Tc", 0).find("Tc"), std::string::npos);
+  EXPECT_NE(message("Ts", 0.8).find("Ts < Tc"), std::string::npos);
+  EXPECT_NE(message("Ta", 0.5).find("Ta < Tb"), std::string::npos);
+  EXPECT_NE(message("gamma3", -1).find("gamma3"), std::string::npos);
+  EXPECT_NE(message("ELD", std::nan("")).find("finite"), std::string::npos);
+  Parameters p = circuit.parameters;
+  EXPECT_THROW(p.set_from_text("nonsense=1"), bcg::Error);
+  EXPECT_THROW(p.set_from_text("qL=fast"), bcg::Error);
+  EXPECT_THROW(p.set_from_text("qL"), bcg::Error);
+  EXPECT_THROW(apply_preset(p, "hfref:100"), bcg::Error);
+  EXPECT_THROW(apply_preset(p, "hfmref:10"), bcg::Error);
+  p.set_from_text("qL=4.712");
+  EXPECT_EQ(p.get("qL"), 4.712);
+}
+
+TEST(ModelInput, SolverFailureNamesTimeAndCvodeMessage) {
+  SimulationConfig config;
+  config.rtol = 1e-300;  // beyond double precision: CVODE refuses at the first step
+  config.atol = 1e-300;
+  try {
+    simulate(default_circuit(), default_circuit().parameters, config);
+    FAIL() << "no error";
+  } catch (const bcg::Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("t = "), std::string::npos) << what;
+    EXPECT_NE(what.find("CVODE"), std::string::npos) << what;
+  }
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+TEST(ModelNetlist, ErrorsNameFileLineAndKey) {
+  const std::string text(default_circuit_text());
+  auto error = [](const std::string& toml) {
+    try {
+      parse_circuit(toml, "mine.toml");
+    } catch (const bcg::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string bad_node = error(replaced(text, "to = \"aortic_arch\"", "to = \"aortic_ark\""));
+  EXPECT_NE(bad_node.find("mine.toml:"), std::string::npos) << bad_node;
+  EXPECT_NE(bad_node.find("aortic_ark"), std::string::npos) << bad_node;
+  const std::string bad_term = error(replaced(text, "resistance = \"RL + R1 + R2a\"", "resistance = \"RL + R1 + R2x\""));
+  EXPECT_NE(bad_term.find("R2x"), std::string::npos) << bad_term;
+  EXPECT_NE(error(replaced(text, "kind = \"valve\"", "kind = \"diode\"")).find("diode"), std::string::npos);
+  EXPECT_NE(error(replaced(text, "inductance = \"L3\"", "inductanse = \"L3\"")).find("inductanse"), std::string::npos);
+  EXPECT_NE(error(replaced(text, "C9 = { value = 20.0", "C9 = { value = -20.0")).find("C9"), std::string::npos);
+  EXPECT_NE(error("[parameters\n").find("mine.toml:1"), std::string::npos);
+}
+
+// A vessel added in a few lines: a compliant side branch off the thoracic aorta
+// that drains into the veins. It must run, conserve volume and take up blood.
+TEST(ModelNetlist, AddingAVesselIsAFewLinesOfToml) {
+  std::string text(default_circuit_text());
+  text = replaced(text, "rho_b = {", "Carm = { value = 0.05, unit = \"ml/mmHg\", meaning = \"arm arteries\" }\n"
+                                     "Rarm = { value = 8.0, unit = \"mmHg s/ml\", meaning = \"arm resistance\" }\nrho_b = {");
+  text += "\n[[nodes]]\nname = \"arm\"\nkind = \"capacitor\"\ncapacitance = \"Carm\"\ninitial_pressure_mmHg = 70.0\n"
+          "[[branches]]\nname = \"thoracic_arm\"\nkind = \"resistor\"\nfrom = \"thoracic_aorta\"\nto = \"arm\"\nresistance = \"Rarm\"\n"
+          "[[branches]]\nname = \"arm_veins\"\nkind = \"resistor\"\nfrom = \"arm\"\nto = \"veins\"\nresistance = \"Rarm\"\n";
+  const Circuit circuit = parse_circuit(text, "with_arm.toml");
+  ASSERT_EQ(circuit.nodes.size(), 16u);
+  const Simulation sim = simulate(circuit, circuit.parameters);
+  EXPECT_LT(sim.metrics.volume_drift, 1e-6);
+  const auto& arm = sim.volume_ml[15];
+  // Mean arm pressure sits between the thoracic aorta's and the veins' (a resistive divider).
+  const auto range = sim.last_cycle();
+  double p_arm = 0, p_aorta = 0, p_veins = 0;
+  for (std::size_t i = range.first; i < range.first + range.count; ++i) {
+    p_arm += arm[i] / 0.05;
+    p_aorta += sim.pressure_mmHg[3][i];
+    p_veins += sim.pressure_mmHg[8][i];
+  }
+  EXPECT_LT(p_arm, p_aorta);
+  EXPECT_GT(p_arm, p_veins);
+  EXPECT_NEAR(p_arm, 0.5 * (p_aorta + p_veins), 0.05 * p_arm);
+}
+
 }  // namespace
