@@ -13,9 +13,12 @@
 //   com               K x 5: channel (-1 all), block, position [ticks],
 //                     type, 1-based row of comtext
 #include <matio.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -286,7 +289,7 @@ void check_declared_size(const matvar_t& var, std::uint64_t budget_bytes, bool c
 template <typename T>
 void append_as_double(const void* data, std::size_t n, std::vector<double>& out) {
   const T* p = static_cast<const T*>(data);
-  for (std::size_t i = 0; i < n; ++i) out.push_back(double(p[i]));
+  out.assign(p, p + n);
 }
 
 // A real numeric variable's values in column-major order, as doubles.
@@ -298,7 +301,6 @@ std::vector<double> numeric_values(const matvar_t& var, const fs::path& path, co
   if (!var.data || var.data_size <= 0 || var.nbytes < count * std::size_t(var.data_size))
     fail_data(var_where(path, name), "a " + describe(var) + " whose data cannot be read" + matio_says(),
               "a complete variable: the file is damaged");
-  values.reserve(count);
   switch (var.data_type) {
     case MAT_T_DOUBLE: append_as_double<double>(var.data, count, values); break;
     case MAT_T_SINGLE: append_as_double<float>(var.data, count, values); break;
@@ -524,13 +526,17 @@ std::string version_text(MatVersion v) {
 }
 
 // NaN is kept (a gap) and counted; an infinity is no measurement at all.
-void check_finite(const std::vector<double>& samples, double rate_hz, const fs::path& path,
-                  const std::string& name, std::size_t first_index = 0) {
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    if (std::isinf(samples[i])) {
-      char found[160];
-      std::snprintf(found, sizeof found, "%sInf at sample %zu (t = %.6g s)", samples[i] > 0 ? "+" : "-",
-                    first_index + i + 1, double(i) / rate_hz);
+// `first_index` is where `first` lies in the variable; `context` says which
+// channel and block the samples belong to, when the variable holds several.
+void check_finite(std::vector<double>::const_iterator first, std::vector<double>::const_iterator last,
+                  double rate_hz, const fs::path& path, const std::string& name, std::size_t first_index = 0,
+                  const std::string& context = "") {
+  for (auto it = first; it != last; ++it) {
+    if (std::isinf(*it)) {
+      const auto i = std::size_t(it - first);
+      char found[200];
+      std::snprintf(found, sizeof found, "%sInf at sample %zu (t = %.6g s%s)", *it > 0 ? "+" : "-",
+                    first_index + i + 1, double(i) / rate_hz, context.c_str());
       fail_data(var_where(path, name), found, "finite samples (NaN where a value is missing)");
     }
   }
@@ -631,6 +637,11 @@ class LabChartReader {
         title = c < options_.channel_names.size() ? options_.channel_names[c] : "Channel " + std::to_string(c + 1);
       std::optional<std::size_t> unit_row;
       std::string without_data;
+      std::size_t total = 0;
+      for (std::size_t b = 0; b < blocks_; ++b)
+        if (start.at(c, b) >= 1 && end.at(c, b) >= start.at(c, b) && end.at(c, b) <= double(data.size()))
+          total += std::size_t(end.at(c, b) - start.at(c, b)) + 1;
+      channel.samples.reserve(total);
       for (std::size_t b = 0; b < blocks_; ++b) {
         const std::string cell = "channel " + std::to_string(c + 1) + ", block " + std::to_string(b + 1);
         const double s = start.at(c, b), e = end.at(c, b);
@@ -685,11 +696,10 @@ class LabChartReader {
         if (!first_offset.values.empty() && first_offset.at(c, b) != 0)
           rec.metadata.other[title + ".first_sample_offset_block_" + std::to_string(b + 1)] =
               format_number(first_offset.at(c, b));
-        const auto first = std::size_t(s) - 1, count = std::size_t(e) - first;
-        std::vector<double> block(data.begin() + std::ptrdiff_t(first), data.begin() + std::ptrdiff_t(first + count));
-        check_finite(block, fs, path, "data", first);
+        const auto first = data.begin() + std::ptrdiff_t(s - 1), last = data.begin() + std::ptrdiff_t(e);
+        check_finite(first, last, fs, path, "data", std::size_t(s) - 1, " into " + cell);
         if (!channel.samples.empty()) channel.block_starts.push_back(channel.samples.size());
-        channel.samples.insert(channel.samples.end(), block.begin(), block.end());
+        channel.samples.insert(channel.samples.end(), first, last);
       }
       if (channel.samples.empty()) {
         rec.metadata.other[title] = "no data in any block";
@@ -939,7 +949,7 @@ Recording read_plain(const MatReader& mat, const ReadOptions& options) {
   for (const auto* c : chosen) {
     const std::string name = c->info->name;
     const auto values = mat.numbers(name);
-    check_finite(values, rate_hz, path, name);
+    check_finite(values.begin(), values.end(), rate_hz, path, name);
     for (std::size_t k = 0; k < c->columns; ++k) {
       Channel channel;
       channel.rate_hz = rate_hz;
@@ -972,15 +982,43 @@ Recording read_plain(const MatReader& mat, const ReadOptions& options) {
   return rec;
 }
 
-}  // namespace
-
-Recording read_mat(const std::filesystem::path& path, const ReadOptions& options) {
+Recording read_mat_here(const fs::path& path, const ReadOptions& options) {
   const MatReader mat(path);
   const bool labchart = mat.info("data") && mat.info("datastart") && mat.info("dataend");
   Recording rec = labchart ? LabChartReader(mat, options).read() : read_plain(mat, options);
   rec.source = path;
   rec.metadata.other["mat_version"] = version_text(mat.version());
   return rec;
+}
+
+// Debian's HDF5 (1.10) can crash on a damaged v7.3 file, beyond anything a
+// caller can check first. Read it once in a child process: if that dies, the
+// file is refused instead of the program.
+void ensure_hdf5_survives(const fs::path& path, const ReadOptions& options) {
+  const pid_t child = fork();
+  if (child < 0) return;  // no child to spare: read it directly
+  if (child == 0) {
+    try {
+      (void)read_mat_here(path, options);
+    } catch (...) {
+    }
+    _exit(0);
+  }
+  int status = 0;
+  while (waitpid(child, &status, 0) < 0)
+    if (errno != EINTR) return;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+  const std::string how = WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
+                                              : "exit code " + std::to_string(WEXITSTATUS(status));
+  fail_data(path.string(), "a MAT v7.3 (HDF5) file the HDF5 library fails on (" + how + ")",
+            "an undamaged v7.3 file (is it cut short or corrupted?)");
+}
+
+}  // namespace
+
+Recording read_mat(const std::filesystem::path& path, const ReadOptions& options) {
+  if (inspect_layout(path).version == MatVersion::v73) ensure_hdf5_survives(path, options);
+  return read_mat_here(path, options);
 }
 
 }  // namespace bcg::acquisition::detail
