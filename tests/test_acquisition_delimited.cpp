@@ -17,18 +17,13 @@
 namespace acq = bcg::acquisition;
 namespace fs = std::filesystem;
 using bcg::test::expect_info_fails;
+using bcg::test::full;
 using bcg::test::expect_mentions;
 using bcg::test::read_error;
 using bcg::test::ScratchDir;
 using bcg::test::write_text;
 
 namespace {
-
-std::string full(double x) {
-  char text[40];
-  std::snprintf(text, sizeof text, "%.17g", x);
-  return text;
-}
 
 // A deterministic signal with all 17 digits in use.
 double sample_value(std::size_t i, std::size_t channel) {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <initializer_list>
 #include <string>
@@ -47,6 +48,13 @@ inline void expect_info_fails(const std::filesystem::path& file, int exit_code,
   ASSERT_FALSE(run.err.empty());
   EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << "more than one line: " << run.err;
   expect_mentions(run.err, parts);
+}
+
+/// `x` with all 17 significant digits, so that it reads back exactly.
+inline std::string full(double x) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%.17g", x);
+  return text;
 }
 
 /// The bytes and modification time of a file, to show a read left it alone.
