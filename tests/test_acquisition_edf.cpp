@@ -265,6 +265,7 @@ TEST(EdfReaderBadInput, FileShorterThanItsHeaderSaysIsRefused) {
   const std::string bytes = plain_edf(plain_signals, 3, "2");
   bcg::test::write_text(path, bytes.substr(0, bytes.size() - 100));
   expect_one_line_error(run_bcg({"info", path.string()}), 1, {"short.edf", "1388 bytes", "says 1488"});
+  EXPECT_EQ(bcg::test::read_text(path), bytes.substr(0, bytes.size() - 100));  // never modified
   bcg::test::write_text(path, bytes.substr(0, 600));  // inside the header
   expect_one_line_error(run_bcg({"info", path.string()}), 1, {"short.edf", "header"});
 }
