@@ -154,4 +154,46 @@ TEST(ModelCli, BadInputExitsOneWithoutOutput) {
   EXPECT_EQ(run_bcg({"simulate"}).exit_code, 2);
 }
 
+// Figs. 8-10: the sweep's table and waveforms; its 0 % row is the baseline run.
+TEST(ModelCli, SweepWritesTheHeartFailureTable) {
+  ScratchDir dir;
+  const auto run = run_bcg({"sweep", "--preset", "hfref", "--percent", "0:75:25", "--out", (dir / "sw").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::stringstream table(read_text(dir / "sw" / "sweep.csv"));
+  std::string line;
+  std::getline(table, line);
+  EXPECT_EQ(line, "percent,LV_CO_l_min,LV_SV_ml,LV_EDP_mmHg,LV_EF_percent,RV_EDP_mmHg,PA_EDP_mmHg,cycles");
+  std::vector<std::vector<double>> rows;
+  while (std::getline(table, line)) {
+    std::vector<double> row;
+    for (const auto& cell : split(line)) row.push_back(std::stod(cell));
+    rows.push_back(row);
+  }
+  ASSERT_EQ(rows.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(rows[i][0], 25.0 * static_cast<double>(i));
+  for (std::size_t i = 1; i < 4; ++i) {
+    EXPECT_LT(rows[i][1], rows[i - 1][1]);  // CO falls
+    EXPECT_LT(rows[i][2], rows[i - 1][2]);  // SV falls
+    EXPECT_GT(rows[i][3], rows[i - 1][3]);  // LV EDP rises
+    EXPECT_GT(rows[i][6], rows[i - 1][6]);  // pulmonary-artery EDP rises
+  }
+  const auto base = run_bcg({"simulate", "--out", (dir / "base").string(), "--json"});
+  const auto metrics = nlohmann::json::parse(base.out);
+  EXPECT_DOUBLE_EQ(rows[0][2], metrics["LV"]["SV"].get<double>());
+  EXPECT_DOUBLE_EQ(rows[0][5], metrics["RV"]["EDP"].get<double>());
+
+  std::stringstream waves(read_text(dir / "sw" / "waveforms.csv"));
+  std::getline(waves, line);
+  const auto header = split(line);
+  ASSERT_EQ(header.size(), 1u + 4 * 3);
+  EXPECT_EQ(header[1], "fD_g_cm_0pct");
+  EXPECT_EQ(header[12], "fA_dyne_75pct");
+  std::size_t count = 0;
+  while (std::getline(waves, line)) ++count;
+  EXPECT_EQ(count, 800u);
+  EXPECT_EQ(run_bcg({"sweep", "--preset", "hfxx", "--out", (dir / "bad").string()}).exit_code, 2);
+  EXPECT_EQ(run_bcg({"sweep", "--preset", "hfref", "--percent", "0:120:40", "--out", (dir / "bad").string()}).exit_code, 1);
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 }  // namespace

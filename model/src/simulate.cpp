@@ -122,8 +122,10 @@ struct Sundials {
   SUNMatrix matrix = nullptr;
   SUNLinearSolver solver = nullptr;
   void* cvode = nullptr;
+  N_Vector sample = nullptr;
   ~Sundials() {
     if (cvode) CVodeFree(&cvode);
+    if (sample) N_VDestroy(sample);
     if (solver) SUNLinSolFree(solver);
     if (matrix) SUNMatDestroy(matrix);
     if (y) N_VDestroy(y);
@@ -136,10 +138,11 @@ class Integrator {
   Integrator(const CompiledCircuit& c, const SimulationConfig& config) : problem_(c), n_(c.state_size) {
     if (SUNContext_Create(nullptr, &s_.context) != 0) fail_data("solver", "no SUNDIALS context", "memory");
     s_.y = N_VNew_Serial(static_cast<sunindextype>(n_), s_.context);
+    s_.sample = N_VNew_Serial(static_cast<sunindextype>(n_), s_.context);
     s_.matrix = SUNDenseMatrix(static_cast<sunindextype>(n_), static_cast<sunindextype>(n_), s_.context);
     s_.solver = SUNLinSol_Dense(s_.y, s_.matrix, s_.context);
     s_.cvode = CVodeCreate(CV_BDF, s_.context);
-    if (!s_.y || !s_.matrix || !s_.solver || !s_.cvode) fail_data("solver", "SUNDIALS objects not created", "memory");
+    if (!s_.y || !s_.sample || !s_.matrix || !s_.solver || !s_.cvode) fail_data("solver", "SUNDIALS objects not created", "memory");
     std::copy(c.initial_state.begin(), c.initial_state.end(), N_VGetArrayPointer(s_.y));
     check(CVodeInit(s_.cvode, rhs, 0.0, s_.y), 0.0);
     CVodeSetErrHandlerFn(s_.cvode, remember_error, &message_);
@@ -175,39 +178,45 @@ class Integrator {
     restart();
   }
 
-  /// Advances to `tout` (within the segment), switching valves at their roots.
-  void advance_to(double tout) {
-    while (true) {
-      // A root found a rounding error before tout: the state there is the same.
-      if (tout - t_ <= 1e-12 * std::max(1.0, std::abs(tout))) {
-        t_ = std::max(t_, tout);
-        return;
-      }
+  /// Integrates to the segment's end one step at a time, switching valves at
+  /// their roots; record(t, y) is called at each of `times` (ascending, within
+  /// [segment start, end)) from CVODE's own interpolating polynomial.
+  template <class Record>
+  void run_segment(const double* times, std::size_t count, Record&& record) {
+    std::size_t next = 0;
+    for (; next < count && times[next] <= t_ + rounding(t_); ++next) record(times[next], y());
+    while (segment_end_ - t_ > rounding(segment_end_)) {
       double reached = t_;
-      const int flag = CVode(s_.cvode, tout, s_.y, &reached, CV_NORMAL);
+      const int flag = CVode(s_.cvode, segment_end_, s_.y, &reached, CV_ONE_STEP);
       if (flag < 0)
         fail_data(seconds(reached), "a solver failure (" + message_ + ")",
                   "parameters for which the circulation can be integrated");
-      t_ = reached;
-      if (flag == CV_ROOT_RETURN) {
-        CVodeGetRootInfo(s_.cvode, roots_.data());
-        std::uint32_t toggled = 0;
-        for (std::size_t v = 0; v < roots_.size(); ++v)
-          if (roots_[v] != 0) toggled |= 1u << v;
-        problem_.set_time(t_);
-        problem_.use_mode(problem_.open_valves ^ toggled);
-        problem_.settle_valves(y(), toggled);
-        stats_.valve_switches += __builtin_popcount(toggled);
-        restart();
-        continue;
+      for (; next < count && times[next] <= reached; ++next) {
+        check(CVodeGetDky(s_.cvode, times[next], 0, s_.sample), times[next]);
+        record(times[next], N_VGetArrayPointer(s_.sample));
       }
-      return;
+      t_ = reached;
+      if (flag == CV_ROOT_RETURN) switch_valves();
     }
+    t_ = segment_end_;
+    for (; next < count; ++next) record(times[next], y());  // only rounding can leave any
   }
 
  private:
   void check(int flag, double t) {
     if (flag < 0) fail_data(seconds(t), "a solver set-up failure (" + message_ + ")", "a valid configuration");
+  }
+  static double rounding(double t) { return 1e-12 * std::max(1.0, std::abs(t)); }
+  void switch_valves() {
+    CVodeGetRootInfo(s_.cvode, roots_.data());
+    std::uint32_t toggled = 0;
+    for (std::size_t v = 0; v < roots_.size(); ++v)
+      if (roots_[v] != 0) toggled |= 1u << v;
+    problem_.set_time(t_);
+    problem_.use_mode(problem_.open_valves ^ toggled);
+    problem_.settle_valves(y(), toggled);
+    stats_.valve_switches += __builtin_popcount(toggled);
+    restart();
   }
   void add_counters(SolverStats& into) {
     long v = 0;
@@ -379,24 +388,16 @@ Simulation simulate(const Circuit& circuit, const Parameters& parameters, const 
   std::vector<double> previous(c.nodes.size());
   int cycles = 0;
   bool steady = false;
+  std::vector<double> times(per_cycle);
+  auto record = [&](double t, const double* y) { recorder.record(integrator.problem(), t, y); };
   for (int k = 0; k < max_cycles && !steady; ++k) {
     const double start = k * period;
+    for (std::size_t j = 0; j < per_cycle; ++j) times[j] = start + static_cast<double>(j) * step;
     std::copy(integrator.y(), integrator.y() + c.nodes.size(), previous.begin());
     integrator.begin_segment(start, true, start + c.systole);
-    for (std::size_t j = 0; j < per_cycle; ++j) {
-      if (j == first_diastolic) {
-        integrator.advance_to(start + c.systole);
-        integrator.begin_segment(start, false, start + period);
-      }
-      const double t = start + static_cast<double>(j) * step;
-      integrator.advance_to(t);
-      recorder.record(integrator.problem(), t, integrator.y());
-    }
-    if (first_diastolic == per_cycle) {
-      integrator.advance_to(start + c.systole);
-      integrator.begin_segment(start, false, start + period);
-    }
-    integrator.advance_to(start + period);
+    integrator.run_segment(times.data(), first_diastolic, record);
+    integrator.begin_segment(start, false, start + period);
+    integrator.run_segment(times.data() + first_diastolic, per_cycle - first_diastolic, record);
     cycles = k + 1;
     if (config.steady && cycles >= 2) {
       steady = true;
