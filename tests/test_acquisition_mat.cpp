@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <matio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -545,6 +546,31 @@ TEST(MatBadInput, TruncatedV73) {
   const Error e = read_error(dir / "half.mat");
   EXPECT_EQ(e.kind(), ErrorKind::bad_data);
   EXPECT_NE(e.where().find("half.mat"), std::string::npos) << e.what();
+}
+
+// Five bytes of a small v7.3 file changed (found by mutating it): Debian's
+// HDF5 1.10 then reads out of bounds inside H5Literate (ASan: SEGV). The
+// reader must answer with an Error either way, never crash.
+TEST(MatBadInput, DamagedV73IsRefusedNotCrashed) {
+  ScratchDir dir;
+  {
+    MatWriter mat(dir / "v73.mat", MAT_FT_MAT73);
+    std::vector<double> x(50);
+    std::iota(x.begin(), x.end(), 0.0);
+    mat.column("x", x);
+    mat.chars("s", {"hello"});
+  }
+  std::string bytes = file_bytes(dir / "v73.mat");
+  const std::pair<std::size_t, char> damage[] = {
+      {1375, char(0xF0)}, {1485, char(0xC5)}, {1955, char(0x04)}, {2230, char(0x04)}, {2588, char(0xFF)}};
+  if (bytes.size() != 3770 || std::any_of(std::begin(damage), std::end(damage),
+                                          [&](const auto& d) { return bytes[d.first] != 0; }))
+    GTEST_SKIP() << "this HDF5 lays the file out differently (" << bytes.size() << " bytes)";
+  for (const auto& [offset, value] : damage) bytes[offset] = value;
+  bcg::test::write_text(dir / "damaged.mat", bytes);
+  const Error e = read_error(dir / "damaged.mat");
+  EXPECT_EQ(e.kind(), ErrorKind::bad_data);
+  EXPECT_NE(e.where().find("damaged.mat"), std::string::npos) << e.what();
 }
 
 TEST(MatBadInput, NotAMatFile) {
