@@ -142,6 +142,27 @@ TEST(LabChartText, ExportedWithoutTimeWithMissingValuesAndLatin1Units) {
   EXPECT_EQ(rec.metadata.comments[1].text, "noisy");
 }
 
+TEST(LabChartText, ACommentBeforeTheFirstSampleAndABlockWithoutTitles) {
+  ScratchDir dir;
+  // Block 2 repeats only Interval=: its rows are laid out as block 1's (time first).
+  write_text(dir / "short.txt",
+             "Interval=\t0.5 s\nChannelTitle=\ta\tb\n#* baseline\n0\t1\t2\n0.5\t3\t4\n"
+             "Interval=\t0.5 s\n0\t5\t6\n0.5\t7\n");
+  const auto error = read_error(dir / "short.txt");
+  expect_mentions(error.what(), {"short.txt:8:", "2 values", "expected 3"});
+  write_text(dir / "ok.txt",
+             "Interval=\t0.5 s\nChannelTitle=\ta\tb\n#* baseline\n0\t1\t2\n0.5\t3\t4\n"
+             "Interval=\t0.5 s\n#* block two\n0\t5\t6\n");
+  const auto rec = acq::read(dir / "ok.txt");
+  EXPECT_EQ(rec.channels.at(1).samples, (std::vector<double>{2, 4, 6}));
+  EXPECT_EQ(rec.channels.at(1).block_starts, (std::vector<std::size_t>{0, 2}));
+  ASSERT_EQ(rec.metadata.comments.size(), 2u);
+  EXPECT_EQ(rec.metadata.comments[0].text, "baseline");
+  EXPECT_DOUBLE_EQ(rec.metadata.comments[0].time_s, 0.0);
+  EXPECT_EQ(rec.metadata.comments[1].text, "block two");
+  EXPECT_DOUBLE_EQ(rec.metadata.comments[1].time_s, 1.0);  // 2 samples at 2 Hz
+}
+
 TEST(LabChartText, WithoutIntervalTheTimeColumnOrFsGivesTheRate) {
   ScratchDir dir;
   write_text(dir / "times.txt", "ChannelTitle=\ta\n0\t1\n0.004\t2\n0.008\t3\n");

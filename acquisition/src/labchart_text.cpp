@@ -164,6 +164,13 @@ class LabChartReader {
         ++header_lines;
         continue;
       }
+      if (!in_data_ && trim(line).front() == '#') {
+        // A comment before a block's first sample.
+        split_at(line, '\t', fields_);
+        comment_field_ = 0;
+        add_comment(channels_.empty() ? 0 : channels_.front().samples.size());
+        continue;
+      }
       if (!in_data_) begin_block(line, lines.number(), bytes.size() - lines.offset());
       data_row(line, lines.number());
     }
@@ -205,8 +212,15 @@ class LabChartReader {
       fail_data(where(path_, header_.titles_line ? header_.titles_line : number),
                 std::to_string(count) + " channels in block " + std::to_string(blocks_ + 1),
                 std::to_string(channels_.size()) + " channels, as in block 1");
-    // LabChart exports the time first unless told not to.
-    has_time_ = numeric == count + 1 || (header_.titles.empty() && channels_.empty() && numeric > 1);
+    // LabChart exports the time first unless told not to; a block without
+    // titles is laid out as the one before it.
+    if (header_.titles.empty())
+      has_time_ = channels_.empty() ? numeric > 1 : has_time_;
+    else
+      has_time_ = numeric == count + 1;
+    if (has_time_ && numeric != count + 1)
+      fail_data(where(path_, number), "a row of " + std::to_string(numeric) + " values",
+                std::to_string(count + 1) + " (the time and " + std::to_string(count) + " channels)");
     if (!has_time_ && numeric != count)
       fail_data(where(path_, number), "a row of " + std::to_string(numeric) + " values",
                 std::to_string(count + 1) + " (the time and " + std::to_string(count) +

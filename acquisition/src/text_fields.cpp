@@ -188,7 +188,7 @@ double sample_or_fail(std::string_view field, bool decimal_comma, const std::fil
     fail_data(where(path, line), found + ", an infinite sample",
               "a finite number (an empty field or NaN marks a missing sample)");
   fail_data(where(path, line), found,
-            std::string("a number") + (decimal_comma ? " (decimal comma or point)" : "") +
+            std::string("a number") + (decimal_comma ? ", with a decimal comma or point" : "") +
                 " (an empty field or NaN marks a missing sample)");
 }
 
