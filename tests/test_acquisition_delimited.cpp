@@ -336,6 +336,14 @@ TEST(Delimited, BinaryForcedAsCsvAndBadOptions) {
   acq::ReadOptions csv;
   csv.format = "csv";
   expect_mentions(read_error(dir / "blob.csv", csv).what(), {"blob.csv:3:", "NUL", "offset 8"});
+  // Missing and empty files, even when forced to this reader.
+  write_text(dir / "empty.csv", "");
+  for (const char* name : {"missing.csv", "empty.csv"}) {
+    const auto error = read_error(dir / name, csv);
+    EXPECT_EQ(error.exit_code(), 1);
+    expect_mentions(error.what(), {(dir / name).string()});
+    expect_info_fails(dir / name, 1, {(dir / name).string()}, {"--format", "csv"});
+  }
   write_text(dir / "ok.csv", "t,a\n0,1\n1,2\n");
   acq::ReadOptions odd;
   odd.time_unit = "fortnight";

@@ -430,6 +430,30 @@ TEST(MatPlain, RateFromTimeVector) {
   EXPECT_EQ(rec.metadata.other.at("rate_from"), "t");
 }
 
+TEST(MatPlain, TimeVectorInMillisecondsAndIrregularTimes) {
+  ScratchDir dir;
+  std::vector<double> t_ms(200);
+  for (std::size_t i = 0; i < t_ms.size(); ++i) t_ms[i] = 4.0 * double(i);  // 250 Hz
+  {
+    MatWriter mat(dir / "ms.mat");
+    mat.column("time", t_ms);
+    mat.column("y", ramp(200, 250, 1, 1));
+  }
+  ReadOptions options;
+  options.time_unit = "ms";
+  EXPECT_NEAR(bcg::acquisition::read(dir / "ms.mat", options).channels.at(0).rate_hz, 250.0, 1e-9);
+
+  t_ms[100] += 2.0;  // one step of 6 ms, the next of 2 ms
+  {
+    MatWriter mat(dir / "jitter.mat");
+    mat.column("time", t_ms);
+    mat.column("y", ramp(200, 250, 1, 1));
+  }
+  const Error e = read_error(dir / "jitter.mat", options);
+  EXPECT_EQ(e.kind(), ErrorKind::bad_data);
+  EXPECT_NE(e.where().find("variable 'time' element 101"), std::string::npos) << e.what();
+}
+
 TEST(MatPlain, NoRateNeedsFs) {
   ScratchDir dir;
   {

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "readers.hpp"
+#include "text_fields.hpp"
 
 namespace bcg::acquisition::detail {
 namespace {
@@ -927,12 +928,23 @@ Recording read_plain(const MatReader& mat, const ReadOptions& options) {
     rec.metadata.other["rate_from"] = rate_var->name;
   }
   if (time_var) {
-    const auto times = mat.numbers(time_var->name);
+    auto times = mat.numbers(time_var->name);
     if (!rate_var) {
       if (times.size() != longest)
         fail_data(var_where(path, time_var->name), std::to_string(times.size()) + " times",
                   std::to_string(longest) + ", one per sample of the channels");
-      rate_hz = rate_from_times(times, path, 0);
+      // Seconds, unless --time-unit says otherwise.
+      const double unit_s = options.time_unit.empty() ? 1.0 : seconds_per_time_unit(options.time_unit);
+      if (!(unit_s > 0)) fail_usage("--time-unit", "'" + options.time_unit + "'", "s, ms or us");
+      for (auto& t : times) t *= unit_s;
+      try {
+        rate_hz = rate_from_times(times, path, 1);
+      } catch (const Error& e) {
+        // rate_from_times counts lines; here they are the vector's elements.
+        const auto colon = e.where().rfind(':');
+        fail_data(var_where(path, time_var->name) + " element " + e.where().substr(colon + 1), e.found(),
+                  e.expected());
+      }
       rec.metadata.other["rate_from"] = time_var->name;
     }
     rec.metadata.other[time_var->name] = describe(*time_var) + ": time [s] from " + format_number(times.front()) +

@@ -96,6 +96,7 @@ Recording read(const std::filesystem::path& path, const ReadOptions& options) {
     case Format::edf: recording = detail::read_edf(path, options); break;
   }
   recording.source = path;
+  detail::apply_sidecar(recording, path, options);
   detail::check_recording(recording);
   return recording;
 }

@@ -18,6 +18,14 @@ Recording read_mat(const std::filesystem::path& path, const ReadOptions& options
 Recording read_sound(const std::filesystem::path& path, const ReadOptions& options);          // sound.cpp
 Recording read_edf(const std::filesystem::path& path, const ReadOptions& options);            // edf.cpp
 
+/// FILE.json, the sidecar beside FILE (sidecar.cpp).
+std::filesystem::path sidecar_path(const std::filesystem::path& recording);
+
+/// When FILE.json exists: names, units, scale and offset of each channel from
+/// it, and mass and sensitivity into the metadata. Throws naming the sidecar
+/// and the key when it is malformed or does not fit the recording.
+void apply_sidecar(Recording& recording, const std::filesystem::path& path, const ReadOptions& options);
+
 /// True when the first bytes of a text file are a LabChart text export's header.
 bool looks_like_labchart_text(std::string_view head);
 
