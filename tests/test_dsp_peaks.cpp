@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <sstream>
 
 #include "bcg/dsp/peaks.hpp"
 #include "test_dsp_support.hpp"
@@ -91,6 +92,30 @@ TEST(DspPeaks, RobustAmplitudeOfASineIsItsPeakToPeak) {
   EXPECT_NEAR(bcg::dsp::robust_amplitude(x), 2.0 * 2.0 * 1.4826, 1e-3);
   for (std::size_t i = 0; i < 2000; ++i) x[i * 50] = 1000.0;  // 2 % wild samples barely move it
   EXPECT_NEAR(bcg::dsp::robust_amplitude(x), 2.0 * 2.0 * 1.4826, 0.3);
+}
+
+}  // namespace
+
+#include "bcg/acquisition.hpp"
+#include "support.hpp"
+
+namespace {
+
+// The recording's own annotation (peaks_r, 1-based MATLAB sample numbers,
+// kept by the MAT reader as text in the metadata) against our R-peaks.
+TEST(DspPeaksReal, EcgRPeaksMatchTheFilesAnnotation) {
+  BCG_REQUIRE_REAL_DATA(real);
+  const auto rec = bcg::acquisition::read(real / "dorsoventral-left-1.mat");
+  const auto found = rec.metadata.other.find("peaks_r");
+  ASSERT_NE(found, rec.metadata.other.end());
+  std::vector<double> annotated;
+  std::stringstream text(found->second.substr(found->second.find(':') + 1));
+  for (double v; text >> v;) annotated.push_back(v - 1.0);
+  ASSERT_EQ(annotated.size(), 28u);
+  const auto& ecg = rec.channel("ecg");
+  const auto peaks = bcg::dsp::ecg_r_peaks(ecg.samples, ecg.rate_hz);
+  ASSERT_EQ(peaks.size(), annotated.size());
+  for (std::size_t k = 0; k < peaks.size(); ++k) EXPECT_NEAR(double(peaks[k]), annotated[k], 10.0) << k;
 }
 
 }  // namespace

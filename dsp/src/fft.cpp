@@ -39,7 +39,8 @@ Plans& plans_for(std::size_t n) {
   thread_local std::map<std::size_t, std::unique_ptr<Plans>> cache;
   auto& slot = cache[n];
   if (!slot) {
-    if (cache.size() > 64) {  // bound the memory a long run of odd lengths could take
+    // Beat lengths span a few hundred values; the bound only guards memory.
+    if (cache.size() > 4096) {
       cache.clear();
       return *(cache[n] = std::make_unique<Plans>(n));
     }

@@ -140,13 +140,44 @@ std::vector<Section> zpk_to_sos(std::vector<Complex> z, std::vector<Complex> p, 
   return sos;
 }
 
-// Transposed direct form II, scipy's sosfilt; `state` is updated.
-void filter_in_place(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state,
-                     double* x, std::size_t n) {
-  const std::size_t sections = sos.size();
+// Transposed direct form II, scipy's sosfilt; `state` is updated. The number
+// of sections is a template parameter for the usual orders so that the
+// states stay in registers (the recursion is the cost of a long recording).
+template <std::size_t Sections>
+void filter_fixed(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state, double* x,
+                  std::size_t n) {
+  double b0[Sections], b1[Sections], b2[Sections], a1[Sections], a2[Sections], z0[Sections], z1[Sections];
+  for (std::size_t s = 0; s < Sections; ++s) {
+    b0[s] = sos[s][0], b1[s] = sos[s][1], b2[s] = sos[s][2], a1[s] = sos[s][4], a2[s] = sos[s][5];
+    z0[s] = state[s][0], z1[s] = state[s][1];
+  }
   for (std::size_t i = 0; i < n; ++i) {
     double v = x[i];
-    for (std::size_t s = 0; s < sections; ++s) {
+    for (std::size_t s = 0; s < Sections; ++s) {
+      const double y = b0[s] * v + z0[s];
+      z0[s] = b1[s] * v - a1[s] * y + z1[s];
+      z1[s] = b2[s] * v - a2[s] * y;
+      v = y;
+    }
+    x[i] = v;
+  }
+  for (std::size_t s = 0; s < Sections; ++s) state[s] = {z0[s], z1[s]};
+}
+
+void filter_in_place(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state,
+                     double* x, std::size_t n) {
+  switch (sos.size()) {
+    case 1: return filter_fixed<1>(sos, state, x, n);
+    case 2: return filter_fixed<2>(sos, state, x, n);
+    case 3: return filter_fixed<3>(sos, state, x, n);
+    case 4: return filter_fixed<4>(sos, state, x, n);
+    case 5: return filter_fixed<5>(sos, state, x, n);
+    case 6: return filter_fixed<6>(sos, state, x, n);
+    default: break;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    double v = x[i];
+    for (std::size_t s = 0; s < sos.size(); ++s) {
       const Section& c = sos[s];
       auto& z = state[s];
       const double y = c[0] * v + z[0];

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <string>
 
 #include "bcg/dsp/filter.hpp"
 #include "bcg/error.hpp"
 #include "filter_internal.hpp"
+#include "peaks_internal.hpp"
 #include "statistics.hpp"
 
 namespace bcg::dsp {
@@ -87,8 +89,9 @@ double robust_amplitude(std::span<const double> x) {
   return 2.0 * std::sqrt(2.0) * detail::robust_sd(x);
 }
 
-std::vector<std::size_t> pulse_peaks(std::span<const double> pulse, double fs_hz, const PulsePeakConfig& config) {
-  std::vector<double> smooth(pulse.begin(), pulse.end());
+namespace detail {
+
+std::vector<std::size_t> pulse_peaks_of(std::vector<double> smooth, double fs_hz, const PulsePeakConfig& config) {
   detail::bandpass_in_place(smooth, fs_hz, {.low_hz = config.smooth_low_hz, .high_hz = config.smooth_high_hz,
                                             .order = 2, .zero_phase = true});
   const double amplitude = robust_amplitude(smooth);
@@ -100,8 +103,7 @@ std::vector<std::size_t> pulse_peaks(std::span<const double> pulse, double fs_hz
                              .wlen = static_cast<std::size_t>(4.0 * fs_hz) | 1u});
 }
 
-std::vector<std::size_t> ecg_r_peaks(std::span<const double> ecg, double fs_hz, const EcgPeakConfig& config) {
-  std::vector<double> band(ecg.begin(), ecg.end());
+std::vector<std::size_t> ecg_r_peaks_of(std::vector<double> band, double fs_hz, const EcgPeakConfig& config) {
   detail::bandpass_in_place(band, fs_hz, {.low_hz = config.low_hz, .high_hz = config.high_hz, .order = 2,
                                           .zero_phase = true});
   const std::size_t n = band.size();
@@ -129,16 +131,52 @@ std::vector<std::size_t> ecg_r_peaks(std::span<const double> ecg, double fs_hz, 
   for (std::size_t c : candidates) heights.push_back(integrated[c]);
   const double threshold = config.relative_threshold * detail::percentile(heights, 90.0);
   const auto search = static_cast<std::size_t>(std::round(config.search_s * fs_hz));
+  auto window = [&](std::size_t c) {
+    return std::pair{c > search ? c - search : 0, std::min(n - 1, c + search)};
+  };
+  // The R wave's polarity, by a vote of the QRS windows: the larger of the
+  // typical positive and negative excursions (an S wave is the smaller one).
+  std::vector<double> highs, lows;
+  for (std::size_t c : candidates) {
+    if (integrated[c] < threshold) continue;
+    const auto [lo, hi] = window(c);
+    const auto [mn, mx] = std::minmax_element(band.begin() + static_cast<std::ptrdiff_t>(lo),
+                                              band.begin() + static_cast<std::ptrdiff_t>(hi) + 1);
+    highs.push_back(*mx);
+    lows.push_back(-*mn);
+  }
+  const double polarity = detail::median(highs) >= detail::median(lows) ? 1.0 : -1.0;
   std::vector<std::size_t> r_peaks;
   for (std::size_t c : candidates) {
     if (integrated[c] < threshold) continue;
-    const std::size_t lo = c > search ? c - search : 0, hi = std::min(n - 1, c + search);
+    const auto [lo, hi] = window(c);
     std::size_t best = lo;
     for (std::size_t i = lo; i <= hi; ++i)
-      if (std::abs(band[i]) > std::abs(band[best])) best = i;
+      if (polarity * band[i] > polarity * band[best]) best = i;
     if (r_peaks.empty() || best - r_peaks.back() >= distance) r_peaks.push_back(best);
   }
   return r_peaks;
+}
+
+}  // namespace detail
+
+namespace {
+void check_finite(std::span<const double> x, const char* what) {
+  const auto bad = std::find_if(x.begin(), x.end(), [](double v) { return !std::isfinite(v); });
+  if (bad != x.end())
+    fail_data(std::string(what) + " sample " + std::to_string(bad - x.begin()), "a value that is not a finite number",
+              "finite samples (fill or cut gaps first)");
+}
+}  // namespace
+
+std::vector<std::size_t> pulse_peaks(std::span<const double> pulse, double fs_hz, const PulsePeakConfig& config) {
+  check_finite(pulse, "pulse");
+  return detail::pulse_peaks_of({pulse.begin(), pulse.end()}, fs_hz, config);
+}
+
+std::vector<std::size_t> ecg_r_peaks(std::span<const double> ecg, double fs_hz, const EcgPeakConfig& config) {
+  check_finite(ecg, "ECG");
+  return detail::ecg_r_peaks_of({ecg.begin(), ecg.end()}, fs_hz, config);
 }
 
 }  // namespace bcg::dsp

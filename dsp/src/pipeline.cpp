@@ -7,6 +7,7 @@
 #include "bcg/dsp/waveforms.hpp"
 #include "bcg/error.hpp"
 #include "filter_internal.hpp"
+#include "peaks_internal.hpp"
 #include "statistics.hpp"
 
 namespace bcg::dsp {
@@ -79,7 +80,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
     std::vector<double> out(samples), column(rows.size());
     for (std::size_t s = 0; s < samples; ++s) {
       for (std::size_t r = 0; r < rows.size(); ++r) column[r] = waveforms[rows[r]][s];
-      out[s] = detail::median(column);
+      out[s] = detail::percentile_in_place(column, 50.0);
     }
     return out;
   };
@@ -119,6 +120,8 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
     for (double& v : t.acc_sd) v = std::sqrt(v / double(kept.size() - 1));
   }
   t.acc_median = samplewise_median(kept);
+  if (config.keep_waveforms)
+    for (std::size_t k : kept) t.waveforms.push_back(std::move(waveforms[k]));
   // Step 8: velocity and displacement of one period.
   t.vel = integrate_periodic(t.acc, dt);
   t.disp = integrate_periodic(t.vel, dt);
@@ -188,8 +191,11 @@ TemplateResult build_template(std::span<const double> filtered, double fs_hz, st
   result.reference_peaks = reference_peaks.size();
 
   // Step 3: beats, and the rules that need no waveform.
-  std::vector<std::size_t> clipped_before(n + 1, 0);
-  for (std::size_t i = 0; i < clipped.size(); ++i) clipped_before[i + 1] = clipped_before[i] + (clipped[i] ? 1 : 0);
+  auto touches_clipped = [&](std::size_t from, std::size_t to) {  // samples from..to, both included
+    if (clipped.empty()) return false;
+    return std::any_of(clipped.begin() + static_cast<std::ptrdiff_t>(from),
+                       clipped.begin() + static_cast<std::ptrdiff_t>(to) + 1, [](std::uint8_t c) { return c != 0; });
+  };
   std::size_t in_range = 0;
   for (std::size_t k = 0; k + 1 < reference_peaks.size(); ++k) {
     Beat b;
@@ -206,7 +212,7 @@ TemplateResult build_template(std::span<const double> filtered, double fs_hz, st
     else if (b.length_s > rules.max_beat_s) b.status = BeatStatus::too_long;
     else {
       ++in_range;
-      if (rules.drop_clipped && !clipped.empty() && clipped_before[b.end + 1] > clipped_before[b.start])
+      if (rules.drop_clipped && touches_clipped(b.start, b.end))
         b.status = BeatStatus::clipped;
     }
     result.beats.push_back(b);
@@ -275,10 +281,11 @@ TemplateResult build_template(std::span<const double> filtered, double fs_hz, st
   return result;
 }
 
-std::vector<std::size_t> reference_peaks(std::span<const double> reference, double fs_hz, const ReferenceConfig& config) {
+namespace detail {
+std::vector<std::size_t> reference_peaks_of(std::vector<double> reference, double fs_hz, const ReferenceConfig& config) {
   switch (config.kind) {
-    case ReferenceKind::pulse: return pulse_peaks(reference, fs_hz, config.pulse);
-    case ReferenceKind::ecg: return ecg_r_peaks(reference, fs_hz, config.ecg);
+    case ReferenceKind::pulse: return pulse_peaks_of(std::move(reference), fs_hz, config.pulse);
+    case ReferenceKind::ecg: return ecg_r_peaks_of(std::move(reference), fs_hz, config.ecg);
     case ReferenceKind::peaks: break;
   }
   std::vector<std::size_t> peaks;
@@ -289,6 +296,11 @@ std::vector<std::size_t> reference_peaks(std::span<const double> reference, doub
     peaks.push_back(static_cast<std::size_t>(std::llround(t * fs_hz)));
   }
   return peaks;
+}
+}  // namespace detail
+
+std::vector<std::size_t> reference_peaks(std::span<const double> reference, double fs_hz, const ReferenceConfig& config) {
+  return detail::reference_peaks_of({reference.begin(), reference.end()}, fs_hz, config);
 }
 
 TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config) {
@@ -331,7 +343,7 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
     std::vector<std::uint8_t> gaps;
     fill_gaps(reference, gaps, ref_where);
     check_not_flat(reference, ref_where);
-    peaks = reference_peaks(reference, fs, config.reference);
+    peaks = detail::reference_peaks_of(std::move(reference), fs, config.reference);
   }
   detail::bandpass_in_place(acc.samples, fs, config.bandpass);
   auto result = build_template(acc.samples, fs, acc.clipped, peaks, config);

@@ -5,26 +5,30 @@
 
 namespace bcg::dsp::detail {
 
-double percentile(std::span<const double> x, double q) {
+double percentile_in_place(std::span<double> x, double q) {
   if (x.empty()) return NAN;
-  std::vector<double> sorted(x.begin(), x.end());
-  const double position = q / 100.0 * double(sorted.size() - 1);
+  const double position = q / 100.0 * double(x.size() - 1);
   const auto below = static_cast<std::size_t>(std::floor(position));
-  const std::size_t above = std::min(below + 1, sorted.size() - 1);
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(below), sorted.end());
-  const double low = sorted[below];
-  if (above == below) return low;
-  const double high = *std::min_element(sorted.begin() + static_cast<std::ptrdiff_t>(below) + 1, sorted.end());
+  const auto middle = x.begin() + static_cast<std::ptrdiff_t>(below);
+  std::nth_element(x.begin(), middle, x.end());
+  const double low = *middle;
+  if (below + 1 >= x.size() || position == double(below)) return low;
+  const double high = *std::min_element(middle + 1, x.end());
   return low + (position - double(below)) * (high - low);
+}
+
+double percentile(std::span<const double> x, double q) {
+  std::vector<double> copy(x.begin(), x.end());
+  return percentile_in_place(copy, q);
 }
 
 double median(std::span<const double> x) { return percentile(x, 50.0); }
 
 double robust_sd(std::span<const double> x) {
-  const double centre = median(x);
-  std::vector<double> deviation(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) deviation[i] = std::abs(x[i] - centre);
-  return 1.4826 * median(deviation);
+  std::vector<double> work(x.begin(), x.end());
+  const double centre = percentile_in_place(work, 50.0);
+  for (double& v : work) v = std::abs(v - centre);
+  return 1.4826 * percentile_in_place(work, 50.0);
 }
 
 }  // namespace bcg::dsp::detail

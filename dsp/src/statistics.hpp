@@ -10,6 +10,8 @@ namespace bcg::dsp::detail {
 double median(std::span<const double> x);
 /// numpy.percentile with linear interpolation (its default), q in [0, 100].
 double percentile(std::span<const double> x, double q);
+/// percentile() reordering x instead of copying it.
+double percentile_in_place(std::span<double> x, double q);
 /// 1.4826 x the median absolute deviation: the SD of a normal sample, robustly.
 double robust_sd(std::span<const double> x);
 

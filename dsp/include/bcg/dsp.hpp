@@ -25,7 +25,9 @@
 // found and what is needed.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
@@ -82,6 +84,9 @@ struct PipelineConfig {
   ResampleConfig resample;
   AlignConfig align;
   double epoch_s = 0.0;  ///< > 0: one template per window of this length as well
+  /// Also return the kept, aligned waveforms (Template::waveforms), for
+  /// figures; they cost cycle samples x kept beats of memory.
+  bool keep_waveforms = false;
 };
 
 enum class BeatStatus { kept, too_short, too_long, clipped, amplitude, low_correlation, large_lag };
@@ -110,6 +115,8 @@ struct Template {
   std::vector<double> disp;       ///< integral of vel (unit x s^2)
   std::size_t count = 0;          ///< waveforms averaged
   std::size_t median_length = 0;  ///< samples of the median beat the waveforms were first resampled to
+  /// The kept, aligned waveforms themselves (only with PipelineConfig::keep_waveforms).
+  std::vector<std::vector<double>> waveforms;
 };
 
 struct Epoch {

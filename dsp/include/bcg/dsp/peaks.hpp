@@ -48,8 +48,8 @@ std::vector<std::size_t> pulse_peaks(std::span<const double> pulse, double fs_hz
 /// ECG R-peaks after Pan and Tompkins (1985): 5-15 Hz band-pass, derivative,
 /// square, 150 ms moving-window integration; peaks of the integrated signal
 /// above `relative_threshold` x its 90th-percentile peak and at least
-/// `min_distance_s` apart; each R-peak is the largest |band-passed ECG| within
-/// `search_s` of that peak (either polarity).
+/// `min_distance_s` apart; each R-peak is the extreme of the band-passed ECG
+/// within `search_s` of that peak, in the polarity most QRS windows show.
 struct EcgPeakConfig {
   double low_hz = 5.0;
   double high_hz = 15.0;

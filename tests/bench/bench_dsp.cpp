@@ -1,0 +1,36 @@
+// The dsp pipeline's cost after reading: band-pass alone, and the whole run on
+// a synthetic 10-minute 1 kHz recording (tests/test_dsp_synthetic.hpp).
+//   build/bin/bench_dsp --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include "bcg/dsp.hpp"
+#include "test_dsp_synthetic.hpp"
+
+namespace {
+
+const bcg::test::SyntheticRecording& ten_minutes() {
+  static const auto s = bcg::test::make_synthetic({.duration_s = 600.0});
+  return s;
+}
+
+void BM_Bandpass10min(benchmark::State& state) {
+  const auto& x = ten_minutes().recording.channels[0].samples;
+  for (auto _ : state) benchmark::DoNotOptimize(bcg::dsp::bandpass(x, 1000.0));
+}
+BENCHMARK(BM_Bandpass10min)->Unit(benchmark::kMillisecond);
+
+void BM_Pipeline10min(benchmark::State& state) {
+  const auto& rec = ten_minutes().recording;
+  for (auto _ : state) benchmark::DoNotOptimize(bcg::dsp::run(rec, {}));
+}
+BENCHMARK(BM_Pipeline10min)->Unit(benchmark::kMillisecond);
+
+void BM_Pipeline10minLinear(benchmark::State& state) {
+  const auto& rec = ten_minutes().recording;
+  bcg::dsp::PipelineConfig config;
+  config.resample.method = bcg::dsp::ResampleMethod::linear;
+  for (auto _ : state) benchmark::DoNotOptimize(bcg::dsp::run(rec, config));
+}
+BENCHMARK(BM_Pipeline10minLinear)->Unit(benchmark::kMillisecond);
+
+}  // namespace

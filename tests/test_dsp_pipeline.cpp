@@ -1,0 +1,256 @@
+// The whole pipeline on a synthetic recording whose true cycle is known
+// (tests/test_dsp_synthetic.hpp), the rules one by one on hand-made peak
+// lists, and the errors a user meets.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "bcg/dsp.hpp"
+#include "bcg/error.hpp"
+#include "test_dsp_synthetic.hpp"
+
+namespace {
+
+using bcg::dsp::BeatStatus;
+
+const bcg::test::SyntheticRecording& synthetic() {
+  static const auto s = bcg::test::make_synthetic();
+  return s;
+}
+
+// The detected beat that covers the true beat starting at `start_s` (within 50 ms).
+const bcg::dsp::Beat* beat_at(const bcg::dsp::TemplateResult& r, double start_s) {
+  for (const auto& b : r.beats)
+    if (std::abs(b.start_s - start_s) < 0.05) return &b;
+  return nullptr;
+}
+
+TEST(DspPipeline, SyntheticTemplateMatchesTheTruth) {
+  const auto& s = synthetic();
+  const auto result = bcg::dsp::run(s.recording, {});
+  ASSERT_EQ(result.overall.acc.size(), 800u);
+  EXPECT_EQ(result.unit, "m/s^2");
+  EXPECT_GE(bcg::test::pearson(result.overall.acc, bcg::test::true_template(800)), 0.99);
+  EXPECT_GE(bcg::test::pearson(result.overall.acc_median, bcg::test::true_template(800)), 0.98);
+  // Mean beat 0.8 s (75 bpm) by construction.
+  EXPECT_NEAR(result.median_beat_s, 0.8, 0.02);
+  EXPECT_NEAR(result.heart_rate_bpm, 75.0, 2.0);
+  EXPECT_EQ(result.overall.count, std::size_t(std::count_if(result.beats.begin(), result.beats.end(),
+                                  [](const auto& b) { return b.status == BeatStatus::kept; })));
+
+  std::size_t ectopic_seen = 0, ectopic_kept = 0, burst_beats = 0, burst_dropped = 0, clean = 0, clean_kept = 0;
+  for (std::size_t k = 0; k + 1 < s.beat_starts_s.size() && k < s.ectopic.size(); ++k) {
+    const double from = s.beat_starts_s[k], to = s.beat_starts_s[k + 1];
+    if (to > s.recording.duration_s()) break;
+    const auto* beat = beat_at(result, from);
+    bool in_burst = false, near_burst = false;
+    for (auto [b0, b1] : s.bursts_s) {
+      in_burst |= from >= b0 && to <= b1;
+      near_burst |= to > b0 - 1.0 && from < b1 + 1.0;
+    }
+    const bool kept = beat && beat->status == BeatStatus::kept;
+    if (s.ectopic[k]) {
+      ++ectopic_seen;
+      ectopic_kept += kept;
+    } else if (in_burst) {
+      ++burst_beats;
+      burst_dropped += !kept;
+    } else if (!near_burst) {
+      ++clean;
+      clean_kept += kept;
+    }
+  }
+  EXPECT_GE(ectopic_seen, 3u);
+  EXPECT_EQ(ectopic_kept, 0u);
+  ASSERT_GE(burst_beats, 20u);
+  EXPECT_GE(double(burst_dropped), 0.8 * double(burst_beats)) << burst_dropped << " of " << burst_beats;
+  EXPECT_GT(double(clean_kept), 0.85 * double(clean)) << clean_kept << " of " << clean;
+}
+
+TEST(DspPipeline, VelocityAndDisplacementAreTheIntegralsOfTheTemplate) {
+  // Independent route: the cycle's own closed-form relation a = dv/dt,
+  // checked by central differences of v against a (periodic, zero-mean).
+  const auto result = bcg::dsp::run(synthetic().recording, {});
+  const auto& t = result.overall;
+  const std::size_t n = t.acc.size();
+  double worst = 0, peak = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dv = (t.vel[(i + 1) % n] - t.vel[(i + n - 1) % n]) / (2 * t.dt_s);
+    const double a_mid = (t.acc[(i + 1) % n] + 2 * t.acc[i] + t.acc[(i + n - 1) % n]) / 4;
+    worst = std::max(worst, std::abs(dv - a_mid));
+    peak = std::max(peak, std::abs(t.acc[i]));
+  }
+  EXPECT_LT(worst, 1e-9 * peak + 1e-15);
+  double mean_v = 0, mean_d = 0;
+  for (std::size_t i = 0; i < n; ++i) mean_v += t.vel[i], mean_d += t.disp[i];
+  EXPECT_NEAR(mean_v / double(n), 0.0, 1e-15);
+  EXPECT_NEAR(mean_d / double(n), 0.0, 1e-15);
+}
+
+TEST(DspPipeline, LinearResamplingAndEpochsGiveTheSameCycle) {
+  bcg::dsp::PipelineConfig config;
+  config.resample.method = bcg::dsp::ResampleMethod::linear;
+  config.epoch_s = 100.0;
+  const auto result = bcg::dsp::run(synthetic().recording, config);
+  EXPECT_GE(bcg::test::pearson(result.overall.acc, bcg::test::true_template(800)), 0.99);
+  ASSERT_EQ(result.epochs.size(), 3u);
+  std::size_t beats = 0;
+  for (const auto& e : result.epochs) {
+    ASSERT_TRUE(e.result.has_value()) << e.note;
+    EXPECT_GE(bcg::test::pearson(e.result->acc, bcg::test::true_template(800)), 0.98);
+    EXPECT_GT(e.kept, 80u);
+    beats += e.beats;
+  }
+  EXPECT_EQ(beats, result.beats.size());
+}
+
+// The true cycle at 1 kHz between reference peaks placed by hand, each beat
+// scaled by 1 + 0.1 sin(k) so that beat RMS values spread as they do in life.
+std::vector<double> clean_cycle_signal(const std::vector<std::size_t>& peaks, std::size_t n) {
+  std::vector<double> x(n, 0.0);
+  for (std::size_t k = 0; k + 1 < peaks.size(); ++k)
+    for (std::size_t i = peaks[k]; i < peaks[k + 1]; ++i)
+      x[i] = (1 + 0.1 * std::sin(double(k))) *
+             bcg::test::true_bcg_shape(double(i - peaks[k]) / double(peaks[k + 1] - peaks[k]));
+  return x;
+}
+
+// Beat `k` rescaled to the RMS of beat `like`, so that only its shape differs.
+void match_rms(std::vector<double>& x, const std::vector<std::size_t>& peaks, std::size_t k, std::size_t like) {
+  auto rms = [&](std::size_t b) {
+    double sum = 0;
+    for (std::size_t i = peaks[b]; i < peaks[b + 1]; ++i) sum += x[i] * x[i];
+    return std::sqrt(sum / double(peaks[b + 1] - peaks[b]));
+  };
+  const double scale = rms(like) / rms(k);
+  for (std::size_t i = peaks[k]; i < peaks[k + 1]; ++i) x[i] *= scale;
+}
+
+TEST(DspPipeline, EachRuleGivesItsStatus) {
+  std::vector<std::size_t> peaks{100};
+  for (int k = 0; k < 30; ++k) peaks.push_back(peaks.back() + 800 + 10 * (k % 3));
+  peaks.push_back(peaks.back() + 300);   // too short (0.3 s)
+  peaks.push_back(peaks.back() + 1700);  // too long (1.7 s)
+  for (int k = 0; k < 5; ++k) peaks.push_back(peaks.back() + 800);
+  const std::size_t n = peaks.back() + 500;
+  auto x = clean_cycle_signal(peaks, n);
+  // A movement 30 times the beat over beat 5, clipping over beat 10, a beat of
+  // another shape (a slow bump) at 20.
+  for (std::size_t i = peaks[5]; i < peaks[6]; ++i) x[i] *= 30.0;
+  std::vector<std::uint8_t> clipped(n, 0);
+  clipped[peaks[10] + 400] = 1;
+  for (std::size_t i = peaks[20]; i < peaks[21]; ++i)
+    x[i] = std::exp(-std::pow((double(i - peaks[20]) / 800.0 - 0.8) / 0.1, 2));
+  match_rms(x, peaks, 20, 19);
+  const auto r = bcg::dsp::build_template(x, 1000.0, clipped, peaks, {});
+  ASSERT_EQ(r.beats.size(), peaks.size() - 1);
+  EXPECT_EQ(r.beats[5].status, BeatStatus::amplitude);
+  EXPECT_EQ(r.beats[10].status, BeatStatus::clipped);
+  EXPECT_EQ(r.beats[20].status, BeatStatus::low_correlation);
+  EXPECT_EQ(r.beats[30].status, BeatStatus::too_short);
+  EXPECT_EQ(r.beats[31].status, BeatStatus::too_long);
+  EXPECT_NEAR(r.beats[30].length_s, 0.3, 1e-12);
+  std::size_t kept = 0;
+  for (const auto& b : r.beats) {
+    if (b.status != BeatStatus::kept) continue;
+    ++kept;
+    EXPECT_GT(b.correlation, 0.95);
+    EXPECT_LE(std::abs(b.lag_s), 0.002);
+  }
+  EXPECT_EQ(kept, r.beats.size() - 5);
+  EXPECT_TRUE(std::isnan(r.beats[30].correlation));
+
+  // With the extra rules off, the paper's: the movement and the clipped beat stay.
+  bcg::dsp::PipelineConfig paper;
+  paper.outliers.drop_clipped = false;
+  paper.outliers.amplitude_rule = false;
+  const auto p = bcg::dsp::build_template(x, 1000.0, clipped, peaks, paper);
+  EXPECT_EQ(p.beats[10].status, BeatStatus::kept);
+  EXPECT_NE(p.beats[5].status, BeatStatus::amplitude);
+  EXPECT_NE(p.beats[5].status, BeatStatus::clipped);
+}
+
+TEST(DspPipeline, LargeLagIsItsOwnRule) {
+  // Every beat the same, but beat 12's waveform delayed by half its length: its
+  // correlation peak (about 1) lies at a lag of 0.4 s, beyond the limit of 0.3 s.
+  std::vector<std::size_t> peaks{50};
+  for (int k = 0; k < 24; ++k) peaks.push_back(peaks.back() + 800);
+  auto x = clean_cycle_signal(peaks, peaks.back() + 100);
+  for (std::size_t i = peaks[12]; i < peaks[13]; ++i)
+    x[i] = bcg::test::true_bcg_shape(double(i - peaks[12]) / 800.0 - 0.45);
+  match_rms(x, peaks, 12, 11);
+  bcg::dsp::PipelineConfig config;
+  config.align.max_lag_s = 0.3;
+  const auto r = bcg::dsp::build_template(x, 1000.0, {}, peaks, config);
+  EXPECT_EQ(r.beats[12].status, BeatStatus::large_lag);
+  EXPECT_NEAR(r.beats[12].lag_s, 0.36, 0.03);
+  EXPECT_EQ(r.beats[11].status, BeatStatus::kept);
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const bcg::Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(DspPipeline, TooFewBeatsSaysWhatWasFoundAndWhatIsNeeded) {
+  auto s = bcg::test::make_synthetic({.duration_s = 12.0, .ectopic = false, .motion_bursts = 0});
+  // Keep only three pulse peaks: flatten the pulse between them.
+  auto& pulse = s.recording.channels[1].samples;
+  for (std::size_t i = 0; i < pulse.size(); ++i)
+    if (i > 2500) pulse[i] = 0.001 * std::sin(double(i));
+  const std::string message = error_of([&] { (void)bcg::dsp::run(s.recording, {}); });
+  EXPECT_NE(message.find("pulse peaks in 12.0 s"), std::string::npos) << message;
+  EXPECT_NE(message.find("at least 10 beats between 0.4 and 1.5 s"), std::string::npos) << message;
+}
+
+TEST(DspPipeline, BadChannelsAreRefused) {
+  auto s = bcg::test::make_synthetic({.duration_s = 40.0, .ectopic = false, .motion_bursts = 0});
+  auto flat = s.recording;
+  std::fill(flat.channels[0].samples.begin(), flat.channels[0].samples.end(), 0.25);
+  EXPECT_NE(error_of([&] { (void)bcg::dsp::run(flat, {}); }).find("flat channel"), std::string::npos);
+
+  auto saturated = s.recording;
+  for (double& v : saturated.channels[0].samples) v = v > 0 ? 30.0 : -30.0;  // beyond +-2 g
+  EXPECT_NE(error_of([&] { (void)bcg::dsp::run(saturated, {}); }).find("clipped"), std::string::npos);
+
+  auto slow = s.recording;
+  for (auto& c : slow.channels) c.rate_hz = 25.0;
+  EXPECT_NE(error_of([&] { (void)bcg::dsp::run(slow, {}); }).find("too low for the 15 Hz band edge"), std::string::npos);
+
+  auto short_recording = s.recording;
+  for (auto& c : short_recording.channels) c.samples.resize(3000);
+  EXPECT_NE(error_of([&] { (void)bcg::dsp::run(short_recording, {}); }).find("a recording of 3.0 s"), std::string::npos);
+
+  bcg::dsp::PipelineConfig missing;
+  missing.acc_channel = "acc_z";
+  EXPECT_THROW((void)bcg::dsp::run(s.recording, missing), bcg::Error);
+
+  // NaN gaps are bridged and the beats over them dropped as clipped.
+  auto gappy = s.recording;
+  for (std::size_t i = 20000; i < 20100; ++i) gappy.channels[0].samples[i] = NAN;
+  const auto r = bcg::dsp::run(gappy, {});
+  bool gap_beat_clipped = false;
+  for (const auto& b : r.beats)
+    if (b.start <= 20050 && b.end >= 20050) gap_beat_clipped = b.status == BeatStatus::clipped;
+  EXPECT_TRUE(gap_beat_clipped);
+}
+
+TEST(DspPipeline, GivenPeakTimesAreUsedAsTheyAre) {
+  const auto& s = synthetic();
+  bcg::dsp::PipelineConfig config;
+  config.reference.kind = bcg::dsp::ReferenceKind::peaks;
+  for (double t : s.beat_starts_s)
+    if (t < s.recording.duration_s()) config.reference.peak_times_s.push_back(t);
+  const auto r = bcg::dsp::run(s.recording, config);
+  ASSERT_EQ(r.beats.size(), config.reference.peak_times_s.size() - 1);
+  EXPECT_NEAR(r.beats[3].start_s, config.reference.peak_times_s[3], 0.0005);
+  EXPECT_GE(bcg::test::pearson(r.overall.acc, bcg::test::true_template(800)), 0.995);
+  config.reference.peak_times_s = {1.0, 0.5};
+  EXPECT_THROW((void)bcg::dsp::run(s.recording, config), bcg::Error);
+}
+
+}  // namespace

@@ -1,0 +1,48 @@
+// bcg process RECORDING: the averaged BCG template (dsp::run) and the fate of
+// every beat, written as template.csv, beats.csv, summary.json, config.toml.
+#include <memory>
+#include <string>
+
+#include "bcg/dsp.hpp"
+#include "commands.hpp"
+#include "output_dir.hpp"
+#include "process_run.hpp"
+
+namespace bcg::tools {
+namespace {
+
+struct ProcessArgs {
+  std::string file;
+  RecordingOptions recording;
+  PipelineOptions pipeline;
+  std::string out;
+  bool force = false;
+};
+
+void run_process(const ProcessArgs& args) {
+  DspSettings settings;
+  const dsp::PipelineConfig config = args.pipeline.pipeline_config(settings);
+  const std::filesystem::path input = args.file;
+  StagedOutput out(args.out, args.force);  // refuses an existing folder before any work
+  const auto recording = acquisition::read(input, args.recording.read_options());
+  const auto result = dsp::run(recording, config);
+  write_process_outputs(out.path(), input, recording, result, config, settings);
+  out.commit();
+}
+
+void add_process_command(CLI::App& root) {
+  auto args = std::make_shared<ProcessArgs>();
+  auto* cmd = root.add_subcommand("process", "The averaged BCG template of a recording (paper, section III-B)");
+  cmd->add_option("file", args->file, "Recording (CSV/TSV, LabChart text or MAT, WAV/FLAC, EDF)")->required();
+  args->recording.add_to(*cmd);
+  args->pipeline.add_to(*cmd);
+  cmd->add_option("--out", args->out, "Output folder (must not exist, unless --force)")->required();
+  cmd->add_flag("--force", args->force, "Replace an existing output folder once the new one is complete");
+  cmd->callback([args] { run_process(*args); });
+}
+
+}  // namespace
+
+BCG_COMMAND(30, add_process_command);
+
+}  // namespace bcg::tools

@@ -1,0 +1,134 @@
+#include "process_run.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+namespace bcg::tools {
+namespace {
+
+std::string full(double v) {
+  if (std::isnan(v)) return "";
+  char text[32];
+  const auto [end, ec] = std::to_chars(text, text + sizeof text, v);
+  return ec == std::errc() ? std::string(text, end) : std::string("nan");
+}
+
+std::ofstream open_for_writing(const std::filesystem::path& path) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) fail_data(path.string(), "a file that cannot be created", "a writable output folder");
+  return out;
+}
+
+void write_template(const std::filesystem::path& path, const dsp::Template& t, bool calibrated) {
+  auto out = open_for_writing(path);
+  out << (calibrated ? "t_s,acc_m_s2,acc_sd_m_s2,vel_m_s,disp_m\n" : "t_s,acc_raw,acc_sd_raw,vel_raw_s,disp_raw_s2\n");
+  for (std::size_t i = 0; i < t.acc.size(); ++i)
+    out << full(double(i) * t.dt_s) << ',' << full(t.acc[i]) << ',' << full(t.acc_sd[i]) << ',' << full(t.vel[i]) << ','
+        << full(t.disp[i]) << '\n';
+  if (!out) fail_data(path.string(), "a write error", "room to write the template");
+}
+
+void write_beats(const std::filesystem::path& path, const std::vector<dsp::Beat>& beats) {
+  auto out = open_for_writing(path);
+  out << "index,start_s,end_s,length_s,status,correlation,lag_s\n";
+  for (const auto& b : beats)
+    out << b.index << ',' << full(b.start_s) << ',' << full(b.end_s) << ',' << full(b.length_s) << ','
+        << dsp::to_string(b.status) << ',' << full(b.correlation) << ',' << full(b.lag_s) << '\n';
+  if (!out) fail_data(path.string(), "a write error", "room to write the beat table");
+}
+
+nlohmann::ordered_json number_or_null(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; }
+
+}  // namespace
+
+void PipelineOptions::add_to(CLI::App& cmd, bool with_set) {
+  cmd.add_option("--config", config_file, "TOML file with a [dsp] table (keys as --set)");
+  cmd.add_option("--acc", acc, "Acceleration channel (default acc_y)");
+  cmd.add_option("--ref", ref, "Reference channel (default pulse); with --ref-kind peaks, a file of peak times");
+  cmd.add_option("--ref-kind", ref_kind, "pulse (finger-pulse peaks), ecg (R-peaks) or peaks (times from a file)");
+  cmd.add_option("--epoch-s", epoch_s, "Also one template per window of this many seconds");
+  if (with_set) cmd.add_option("--set", sets, "dsp.KEY=VALUE, overriding the config file (see config.toml of a run)");
+}
+
+dsp::PipelineConfig PipelineOptions::pipeline_config(DspSettings& settings) const {
+  dsp::PipelineConfig config;
+  if (!config_file.empty()) settings.load_file(config_file, config);
+  for (const auto& assignment : sets) settings.apply_set(assignment, config);
+  if (!acc.empty()) settings.set("acc", acc, "--acc", config);
+  if (!ref_kind.empty()) settings.set("ref_kind", ref_kind, "--ref-kind", config);
+  if (!ref.empty()) settings.set("ref", ref, "--ref", config);
+  if (epoch_s) settings.set("epoch_s", full(*epoch_s), "--epoch-s", config);
+  if (config.reference.kind == dsp::ReferenceKind::peaks) {
+    if (settings.peaks_file.empty() || settings.peaks_file == "pulse")
+      fail_usage("--ref-kind peaks", "no file of peak times", "--ref FILE with one peak time (s) per line");
+    config.reference.peak_times_s = read_peak_times(settings.peaks_file);
+  }
+  return config;
+}
+
+void write_process_outputs(const std::filesystem::path& dir, const std::filesystem::path& input,
+                           const acquisition::Recording& recording, const dsp::TemplateResult& result,
+                           const dsp::PipelineConfig& config, const DspSettings& settings) {
+  write_template(dir / "template.csv", result.overall, result.calibrated);
+  write_beats(dir / "beats.csv", result.beats);
+  nlohmann::ordered_json summary;
+  summary["program"] = {{"name", "bcg"}, {"version", BCG_VERSION}};
+  summary["input"] = {{"file", input.string()}, {"sha256", acquisition::file_sha256(input)}, {"format", recording.format},
+                      {"duration_s", result.duration_s}, {"rate_hz", result.fs_hz}};
+  summary["acc_channel"] = recording.channel(config.acc_channel).name;
+  summary["unit"] = result.unit;
+  summary["calibrated"] = result.calibrated;
+  summary["reference"] = {{"kind", to_string(config.reference.kind)},
+                          {"source", config.reference.kind == dsp::ReferenceKind::peaks
+                                         ? settings.peaks_file
+                                         : recording.channel(config.reference_channel).name},
+                          {"peaks", result.reference_peaks}};
+  std::size_t kept = 0;
+  nlohmann::ordered_json dropped;
+  for (auto status : {dsp::BeatStatus::too_short, dsp::BeatStatus::too_long, dsp::BeatStatus::clipped,
+                      dsp::BeatStatus::amplitude, dsp::BeatStatus::low_correlation, dsp::BeatStatus::large_lag})
+    dropped[dsp::to_string(status)] = 0;
+  for (const auto& b : result.beats) {
+    if (b.status == dsp::BeatStatus::kept) ++kept;
+    else dropped[dsp::to_string(b.status)] = dropped[dsp::to_string(b.status)].get<int>() + 1;
+  }
+  summary["beats"] = {{"detected", result.beats.size()}, {"kept", kept}, {"dropped", dropped}};
+  summary["median_beat_s"] = number_or_null(result.median_beat_s);
+  summary["heart_rate_bpm"] = number_or_null(result.heart_rate_bpm);
+  summary["template"] = {{"samples", result.overall.acc.size()}, {"dt_s", result.overall.dt_s},
+                         {"waveforms", result.overall.count}, {"median_beat_samples", result.overall.median_length}};
+  if (!result.epochs.empty()) {
+    std::filesystem::create_directory(dir / "epochs");
+    auto epochs = nlohmann::ordered_json::array();
+    for (std::size_t e = 0; e < result.epochs.size(); ++e) {
+      const auto& epoch = result.epochs[e];
+      nlohmann::ordered_json entry = {{"start_s", epoch.start_s}, {"end_s", epoch.end_s}, {"beats", epoch.beats},
+                                      {"kept", epoch.kept}};
+      if (epoch.result) {
+        char name[48];
+        std::snprintf(name, sizeof name, "template_%03zu.csv", e);
+        write_template(dir / "epochs" / name, *epoch.result, result.calibrated);
+        entry["file"] = std::string("epochs/") + name;
+      } else {
+        entry["note"] = epoch.note;
+      }
+      epochs.push_back(entry);
+    }
+    summary["epochs"] = epochs;
+  }
+  const std::string config_text = settings.to_toml(config);
+  summary["config"] = config_text;
+  {
+    auto json = open_for_writing(dir / "summary.json");
+    json << summary.dump(2) << '\n';
+    auto toml = open_for_writing(dir / "config.toml");
+    toml << config_text;
+    if (!json || !toml) fail_data(dir.string(), "a write error", "room to write the summary");
+  }
+}
+
+}  // namespace bcg::tools
