@@ -2,4 +2,4 @@ file(GLOB BCG_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(bcg ${BCG_TOOL_SOURCES})
 target_compile_definitions(bcg PRIVATE BCG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(bcg PRIVATE bcg_acquisition bcg_dsp bcg_model bcg_compare
-  CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
+  CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus PkgConfig::SNDFILE)

@@ -1,0 +1,246 @@
+// bcg synth --out FILE: a synthetic suspended-bed recording (see synth.hpp)
+// with its sidecar FILE.json (channel names, units, full scale, what was
+// drawn) and its true template FILE.true-template.csv beside it.
+//
+// .flac stores 24-bit PCM: volts / full_scale_V as integer codes in [-1, 1),
+// the sidecar's "scale" giving full_scale_V back; .wav stores float32 volts
+// (scale 1). All three files are written to hidden siblings and renamed when
+// complete; on failure none of them remains.
+#include <sndfile.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "bcg/error.hpp"
+#include "commands.hpp"
+#include "interrupt.hpp"
+#include "model_options.hpp"
+#include "synth.hpp"
+
+namespace bcg::tools {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr double flac_full_scale_V = 4.0;  // +-4 V holds the +-2 g sensor range with gravity on z
+
+struct SynthArgs {
+  std::string out;
+  SynthConfig config;
+  bool force = false;
+};
+
+// One output file, written under a hidden temporary name beside its final one.
+class StagedFile {
+ public:
+  StagedFile(fs::path final_path, bool force) : final_(std::move(final_path)) {
+    std::error_code ec;
+    if (fs::exists(final_, ec) && !force)
+      fail_usage("--out " + final_.string(), "a file that already exists", "a new file, or --force to replace it");
+    if (fs::is_directory(final_, ec)) fail_usage("--out " + final_.string(), "a folder", "a file name");
+    static int counter = 0;
+    temporary_ = final_.parent_path() / ("." + final_.filename().string() + ".partial-" +
+                                         std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    remove_on_interrupt(temporary_);
+  }
+  StagedFile(const StagedFile&) = delete;
+  StagedFile& operator=(const StagedFile&) = delete;
+  ~StagedFile() {
+    std::error_code ec;
+    if (!committed_) fs::remove(temporary_, ec);
+    keep_on_interrupt(temporary_);
+  }
+  const fs::path& path() const { return temporary_; }
+  const fs::path& final_path() const { return final_; }
+  void commit() {
+    finish_uninterrupted(temporary_, [&] {
+      std::error_code ec;
+      fs::rename(temporary_, final_, ec);
+      if (ec) fail_data(final_.string(), "a file that cannot be written (" + ec.message() + ")", "a writable place");
+      committed_ = true;
+    });
+  }
+  void undo() {  // removes the committed file again
+    std::error_code ec;
+    if (committed_) fs::remove(final_, ec);
+  }
+
+ private:
+  fs::path final_, temporary_;
+  bool committed_ = false;
+};
+
+std::string lowercase_extension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
+}
+
+struct SndfileCloser {
+  void operator()(SNDFILE* file) const { sf_close(file); }
+};
+
+void write_sound(const fs::path& path, const SynthRecording& rec, bool flac) {
+  SF_INFO info{};
+  info.samplerate = int(SynthFacts::rate_hz);
+  info.channels = int(rec.channels.size());
+  info.format = flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAV | SF_FORMAT_FLOAT);
+  std::unique_ptr<SNDFILE, SndfileCloser> file(sf_open(path.c_str(), SFM_WRITE, &info));
+  if (!file) fail_data(path.string(), std::string("a file that cannot be written (") + sf_strerror(nullptr) + ")",
+                       "a writable place for --out");
+  // A PEAK chunk carries the time of writing; without it the bytes depend on the seed only.
+  sf_command(file.get(), SFC_SET_ADD_PEAK_CHUNK, nullptr, SF_FALSE);
+  sf_set_string(file.get(), SF_STR_SOFTWARE, "bcg synth");
+  sf_set_string(file.get(), SF_STR_COMMENT, "synthetic BCG recording; channels, units and scale in the .json sidecar");
+
+  const std::size_t frames = rec.channels.front().volts.size(), channels = rec.channels.size();
+  constexpr std::size_t chunk = 1 << 14;
+  std::vector<int> codes(chunk * channels);
+  std::vector<float> floats(chunk * channels);
+  for (std::size_t start = 0; start < frames; start += chunk) {
+    const std::size_t count = std::min(chunk, frames - start);
+    sf_count_t written = 0;
+    if (flac) {
+      // 24-bit codes, rounded and held to [-2^23, 2^23 - 1]; libsndfile takes them in the top bits of an int.
+      constexpr double full = 8388608.0;
+      for (std::size_t i = 0; i < count; ++i)
+        for (std::size_t c = 0; c < channels; ++c) {
+          const double code = std::clamp(std::nearbyint(rec.channels[c].volts[start + i] / flac_full_scale_V * full),
+                                         -full, full - 1);
+          codes[i * channels + c] = int(code) * 256;
+        }
+      written = sf_writef_int(file.get(), codes.data(), sf_count_t(count));
+    } else {
+      for (std::size_t i = 0; i < count; ++i)
+        for (std::size_t c = 0; c < channels; ++c) floats[i * channels + c] = float(rec.channels[c].volts[start + i]);
+      written = sf_writef_float(file.get(), floats.data(), sf_count_t(count));
+    }
+    if (written != sf_count_t(count))
+      fail_data(path.string(), std::string("a write that failed (") + sf_strerror(file.get()) + ")",
+                "room for the recording");
+  }
+  if (sf_close(file.release()) != 0)
+    fail_data(path.string(), "a file that could not be completed", "room for the recording");
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "wb"), &std::fclose);
+  if (!file || std::fwrite(text.data(), 1, text.size(), file.get()) != text.size() ||
+      std::fclose(file.release()) != 0)
+    fail_data(path.string(), "a file that cannot be written", "a writable place for --out");
+}
+
+std::string template_csv(const std::vector<double>& acc_m_s2) {
+  std::string out = "t_s,acc_m_s2\n";
+  char buffer[64];
+  for (std::size_t k = 0; k < acc_m_s2.size(); ++k) {
+    auto end = std::to_chars(buffer, buffer + sizeof buffer, double(k) / SynthFacts::rate_hz).ptr;
+    *end++ = ',';
+    end = std::to_chars(end, buffer + sizeof buffer, acc_m_s2[k]).ptr;  // shortest exact round trip
+    *end++ = '\n';
+    out.append(buffer, end);
+  }
+  return out;
+}
+
+nlohmann::ordered_json sidecar_json(const SynthArgs& args, const SynthRecording& rec, bool flac,
+                                    const fs::path& template_path) {
+  const auto& f = rec.facts;
+  nlohmann::ordered_json j;
+  j["channels"] = nlohmann::ordered_json::array();
+  const char* meanings[] = {"accelerometer, across the bed", "accelerometer, head-to-foot (the BCG axis)",
+                            "accelerometer, dorsoventral (+1 g of gravity)", "finger pulse"};
+  for (std::size_t c = 0; c < rec.channels.size(); ++c)
+    j["channels"].push_back({{"name", rec.channels[c].name},
+                             {"unit", rec.channels[c].unit},
+                             {"scale", flac ? flac_full_scale_V : 1.0},
+                             {"offset", 0.0},
+                             {"meaning", meanings[c]}});
+  j["source"] = "bcg synth: a synthetic suspended-bed recording, not a measurement";
+  j["command"] = "bcg synth --out " + fs::path(args.out).filename().string() + " --minutes " +
+                 nlohmann::json(args.config.minutes).dump() + " --seed " + std::to_string(args.config.seed) +
+                 " --mass-kg " + nlohmann::json(args.config.mass_kg).dump();
+  j["seed"] = args.config.seed;
+  j["minutes"] = args.config.minutes;
+  j["mass_kg"] = args.config.mass_kg;
+  j["rate_hz"] = SynthFacts::rate_hz;
+  j["storage"] = flac ? "FLAC 24-bit PCM: volts = code / 2^23 x scale" : "WAV float32 volts";
+  j["sensitivity_mV_per_g"] = SynthFacts::sensitivity_V_per_g * 1000.0;
+  j["zero_g_V"] = 0.0;
+  j["true_template"] = template_path.filename().string();
+  j["template_start"] = "the finger-pulse peak";
+  j["pulse_transit_delay_s"] = f.pulse_transit_delay_s;
+  j["mean_rr_s"] = SynthFacts::mean_rr_s;
+  j["respiration_hz"] = f.respiration_hz;
+  j["bed_swing_hz"] = f.bed_swing_hz;
+  j["noise_sd_g"] = SynthFacts::noise_sd_g;
+  j["pulse_noise_sd_V"] = SynthFacts::pulse_noise_sd_V;
+  j["mains_hz"] = SynthFacts::mains_hz;
+  j["mains_amplitude_V"] = SynthFacts::mains_amplitude_V;
+  j["beats"] = f.beats;
+  j["ectopic_beats"] = f.ectopic_beats;
+  j["motion_bursts"] = nlohmann::ordered_json::array();
+  for (std::size_t b = 0; b < f.motion_bursts; ++b)
+    j["motion_bursts"].push_back({{"start_s", f.motion_burst_starts_s[b]}, {"length_s", f.motion_burst_lengths_s[b]}});
+  return j;
+}
+
+void run_synth(const SynthArgs& args) {
+  const fs::path out(args.out);
+  const std::string ext = lowercase_extension(out);
+  if (ext != ".flac" && ext != ".wav")
+    fail_usage("--out " + args.out, "extension '" + ext + "'", ".flac (24-bit PCM) or .wav (float32)");
+  const bool flac = ext == ".flac";
+  fs::path sidecar = out, template_path = out;
+  sidecar += ".json";
+  template_path += ".true-template.csv";
+
+  StagedFile sound_file(out, args.force), sidecar_file(sidecar, args.force), template_file(template_path, args.force);
+  std::error_code ec;
+  if (!out.parent_path().empty() && !fs::is_directory(out.parent_path(), ec))
+    fail_usage("--out " + args.out, "a folder that does not exist", "a file in an existing folder");
+
+  const auto& circuit = model::default_circuit();
+  const auto sim = model::simulate(circuit, circuit.parameters, model::SimulationConfig{});
+  const SynthRecording rec = synthesize(args.config, filtered_last_cycle_fA(sim));
+
+  write_sound(sound_file.path(), rec, flac);
+  write_text(sidecar_file.path(), sidecar_json(args, rec, flac, template_path).dump(2) + "\n");
+  write_text(template_file.path(), template_csv(rec.true_template_m_s2));
+  try {
+    template_file.commit();
+    sidecar_file.commit();
+    sound_file.commit();
+  } catch (...) {
+    template_file.undo();
+    sidecar_file.undo();
+    throw;
+  }
+  std::printf("%s: %zu channels, %.6g min at %g Hz, %zu beats (%zu ectopic), %zu motion bursts\n",
+              out.string().c_str(), rec.channels.size(), args.config.minutes, SynthFacts::rate_hz, rec.facts.beats,
+              rec.facts.ectopic_beats, rec.facts.motion_bursts);
+  std::printf("%s\n%s\n", sidecar.string().c_str(), template_path.string().c_str());
+}
+
+void add_synth_command(CLI::App& root) {
+  auto args = std::make_shared<SynthArgs>();
+  auto* cmd = root.add_subcommand("synth", "Write a synthetic suspended-bed recording with its true BCG template");
+  cmd->add_option("--out", args->out, "Recording to write: .flac (24-bit) or .wav (float32)")->required();
+  cmd->add_option("--minutes", args->config.minutes, "Length in minutes (at most 120)")->capture_default_str();
+  cmd->add_option("--seed", args->config.seed, "Seed: the same seed gives the same file")->capture_default_str();
+  cmd->add_option("--mass-kg", args->config.mass_kg, "Body mass [kg]: a = f_A / M")->capture_default_str();
+  cmd->add_flag("--force", args->force, "Replace existing output files");
+  cmd->callback([args] { run_synth(*args); });
+}
+
+}  // namespace
+
+BCG_COMMAND(60, add_synth_command);
+
+}  // namespace bcg::tools
