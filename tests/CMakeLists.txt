@@ -1,4 +1,6 @@
 include(GoogleTest)
+# The report test reads Chromium's screenshot.
+find_package(PNG REQUIRED)
 
 # One test program per module file: tests/test_<module>.cpp.
 file(GLOB BCG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -16,6 +18,9 @@ foreach(source ${BCG_TEST_SOURCES})
     BCG_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
     BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
   add_dependencies(${name} bcg)
+  if(name STREQUAL "test_compare_report")
+    target_link_libraries(${name} PRIVATE PNG::PNG)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 

@@ -65,7 +65,7 @@ TEST(Forces, MassTimesAccelerationInDyne) {
       (void)cmp::forces_from_template(a, v, d, dt, mass);
       FAIL() << "mass " << mass << " accepted";
     } catch (const bcg::Error& e) {
-      EXPECT_EQ(e.exit_code(), 2);
+      EXPECT_EQ(e.exit_code(), 1);  // bad data, as the issue asks of an absurd mass
     }
   }
 }

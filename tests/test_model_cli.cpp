@@ -56,7 +56,9 @@ TEST(ModelCli, SimulateWritesCsvMetricsAndParameters) {
   while (std::getline(csv, line)) {
     const auto cells = split(line);
     ASSERT_EQ(cells.size(), header.size());
-    if (rows == 0) EXPECT_EQ(std::stod(cells[0]), 0.0);
+    if (rows == 0) {
+      EXPECT_EQ(std::stod(cells[0]), 0.0);
+    }
     const double f = std::stod(cells.back());
     filtered_sum += f;
     filtered_peak = std::max(filtered_peak, std::abs(f));

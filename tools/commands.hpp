@@ -26,6 +26,9 @@ void add_registered_commands(CLI::App& root);
 #define BCG_COMMAND(rank, adder) \
   [[maybe_unused]] static const bool bcg_registered_##adder = ::bcg::tools::register_command(rank, adder)
 
+/// The command line as the user typed it (arguments joined by spaces), for provenance.
+const std::string& command_line();
+
 /// Options every command that reads a recording has: --channels, --fs, --format.
 struct RecordingOptions {
   std::string channels;  // comma-separated names for unnamed channels

@@ -3,9 +3,10 @@
 // (1: bad data, 2: wrong usage).
 #include <algorithm>
 #include <cstdio>
+#include <exception>
+#include <string>
 #include <utility>
 #include <vector>
-#include <exception>
 
 #include <CLI/CLI.hpp>
 
@@ -18,7 +19,14 @@ std::vector<std::pair<int, CommandAdder>>& registry() {
   static std::vector<std::pair<int, CommandAdder>> commands;
   return commands;
 }
+
+std::string& command_line_storage() {
+  static std::string line;
+  return line;
+}
 }  // namespace
+
+const std::string& command_line() { return command_line_storage(); }
 
 bool register_command(int rank, CommandAdder adder) {
   registry().emplace_back(rank, adder);
@@ -35,6 +43,10 @@ void add_registered_commands(CLI::App& root) {
 
 int main(int argc, char** argv) {
   bcg::tools::install_interrupt_cleanup();
+  for (int i = 0; i < argc; ++i) {
+    if (i) bcg::tools::command_line_storage() += ' ';
+    bcg::tools::command_line_storage() += argv[i];
+  }
   CLI::App app{"bcg: ballistocardiography toolkit (after Guidoboni et al. 2019)", "bcg"};
   app.set_version_flag("--version", "bcg " BCG_VERSION);
   app.require_subcommand(1);

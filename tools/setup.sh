@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sets bcg up on Debian 12 and runs it:
-#   tools/setup.sh --sample   install what is missing, build Release, run the main job on samples/
+#   tools/setup.sh --sample   install what is missing, build Release, write the report of samples/synthetic-10min.flac
 #   tools/setup.sh --test     install what is missing, build Release, run the whole test suite
 #   tools/setup.sh            install and build only
 # Idempotent: apt is skipped when every package is present, and the build is incremental.
@@ -21,7 +21,7 @@ packages=(
   libeigen3-dev libfftw3-dev libsndfile1-dev libsundials-dev libmatio-dev libedf-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  gnuplot-nox
+  gnuplot-nox chromium chromium-driver libpng-dev
 )
 
 missing=()
@@ -51,11 +51,15 @@ cmake --build --preset release -j "$jobs"
 
 case "$mode" in
   --sample)
-    sample=samples/dorsoventral-left-1.mat
+    # The main job: the model-versus-measurement report of the synthetic
+    # 10-minute recording (its mass and channel names come from its sidecar).
+    sample=samples/synthetic-10min.flac
     out=out/sample
     build/bin/bcg info "$sample"
     echo
-    echo "setup: the main job's output is in $root/$out"
+    build/bin/bcg report "$sample" --epoch-s 300 --out "$out" --force
+    echo
+    echo "setup: the report is $root/$out/report.html (the files behind it are beside it)"
     ;;
   --test)
     ctest --preset release -j "$jobs"

@@ -116,7 +116,7 @@ std::vector<Extremum> turning_points(std::span<const double> x, double min_heigh
 Cycle forces_from_template(std::span<const double> acc, std::span<const double> vel,
                            std::span<const double> disp, double dt_s, double mass_kg) {
   if (!(mass_kg >= 20 && mass_kg <= 300))
-    fail_usage("--mass-kg", std::to_string(mass_kg) + " kg", "a subject's mass between 20 and 300 kg");
+    fail_data("subject mass", std::to_string(mass_kg) + " kg", "a subject's mass between 20 and 300 kg");
   // g x cm/s^2 = dyne: 1000 g/kg x 100 cm/m.
   const double scale = mass_kg * 1000.0 * 100.0;
   auto times = [scale](std::span<const double> x) {

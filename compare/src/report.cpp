@@ -1,0 +1,414 @@
+// report.html: sections of tables and inline SVG figures, no script, no network.
+#include "bcg/compare/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include "bcg/compare/figures.hpp"
+#include "bcg/error.hpp"
+
+namespace bcg::compare {
+namespace {
+
+// Colours that stay apart for the colour-blind (Okabe and Ito).
+constexpr const char* measured_colour = "#0072B2";
+constexpr const char* simulated_colour = "#D55E00";
+constexpr const char* kept_colour = "#009E73";
+
+const char* status_colour(dsp::BeatStatus status) {
+  switch (status) {
+    case dsp::BeatStatus::kept: return kept_colour;
+    case dsp::BeatStatus::too_short: return "#E69F00";
+    case dsp::BeatStatus::too_long: return "#56B4E9";
+    case dsp::BeatStatus::clipped: return "#CC79A7";
+    case dsp::BeatStatus::amplitude: return "#D55E00";
+    case dsp::BeatStatus::low_correlation: return "#000000";
+    case dsp::BeatStatus::large_lag: return "#999999";
+  }
+  return "#000000";
+}
+
+constexpr dsp::BeatStatus all_statuses[] = {dsp::BeatStatus::kept,      dsp::BeatStatus::too_short,
+                                            dsp::BeatStatus::too_long,  dsp::BeatStatus::clipped,
+                                            dsp::BeatStatus::amplitude, dsp::BeatStatus::low_correlation,
+                                            dsp::BeatStatus::large_lag};
+
+std::string escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string number(double v, const char* format = "%.4g") {
+  if (!std::isfinite(v)) return "&ndash;";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, v);
+  return buffer;
+}
+
+std::vector<double> times(std::size_t n, double dt, double scale = 1.0) {
+  std::vector<double> t(n);
+  for (std::size_t i = 0; i < n; ++i) t[i] = double(i) * dt * scale;
+  return t;
+}
+
+std::string acc_unit(const dsp::TemplateResult& r) { return r.unit.empty() ? "raw" : r.unit; }
+
+// ---- figures ---------------------------------------------------------------
+
+Figure beat_timeline(const dsp::TemplateResult& r) {
+  Figure f{"Beat lengths over the recording", "time [min]", "beat length [s]", {}, {}, 760, 300, true};
+  for (auto status : all_statuses) {
+    Series s{dsp::to_string(status), {}, {}, {}, Series::Style::points, status_colour(status), 1.0};
+    for (const auto& b : r.beats)
+      if (b.status == status) s.x.push_back(b.start_s / 60.0), s.y.push_back(b.length_s);
+    if (!s.x.empty()) f.series.push_back(std::move(s));
+  }
+  return f;
+}
+
+Figure beat_histogram(const dsp::TemplateResult& r) {
+  Figure f{"Histogram of beat lengths (20 ms bins)", "beat length [s]", "beats", {}, {}, 760, 280, true};
+  const double bin = 0.02;
+  std::map<long, std::pair<int, int>> counts;  // bin -> kept, dropped
+  for (const auto& b : r.beats) {
+    auto& c = counts[std::lround(std::floor(b.length_s / bin))];
+    (b.status == dsp::BeatStatus::kept ? c.first : c.second) += 1;
+  }
+  Series kept{"kept", {}, {}, {}, Series::Style::boxes, kept_colour, 1.0};
+  Series dropped{"dropped", {}, {}, {}, Series::Style::boxes, "#999999", 1.0};
+  // Every bin between the shortest and the longest, empty ones too, so that
+  // gnuplot's boxes are one bin wide.
+  for (long k = counts.empty() ? 0 : counts.begin()->first; !counts.empty() && k <= counts.rbegin()->first; ++k) {
+    const auto c = counts.count(k) ? counts.at(k) : std::pair<int, int>{0, 0};
+    const double centre = (double(k) + 0.5) * bin;
+    kept.x.push_back(centre), kept.y.push_back(c.first);
+    // Stacked: the dropped box is drawn first and reaches the total.
+    dropped.x.push_back(centre), dropped.y.push_back(c.first + c.second);
+  }
+  f.series = {dropped, kept};
+  return f;
+}
+
+Figure template_overlay(const dsp::TemplateResult& r) {
+  const auto& t = r.overall;
+  const auto x = times(t.acc.size(), t.dt_s);
+  Figure f{"Kept beats, template and its +-1 SD band (" + std::to_string(t.count) + " beats)", "t [s]",
+           "acceleration [" + acc_unit(r) + "]", {}, {}, 760, 360, true};
+  // Every kept beat, each drawn through at most 160 of its samples so that a
+  // night's worth of beats still makes a light figure.
+  const std::size_t stride = std::max<std::size_t>(1, x.size() / 160);
+  for (std::size_t i = 0; i < t.waveforms.size(); ++i) {
+    Series beat{i == 0 ? "kept beats" : "", {}, {}, {}, Series::Style::line, "#cfcfcf", 0.5};
+    for (std::size_t k = 0; k < x.size(); k += stride) beat.x.push_back(x[k]), beat.y.push_back(t.waveforms[i][k]);
+    f.series.push_back(std::move(beat));
+  }
+  Series band{"+-1 SD", x, {}, {}, Series::Style::band, measured_colour, 1.0};
+  band.y.resize(x.size());
+  band.y_high.resize(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    band.y[i] = t.acc[i] - t.acc_sd[i];
+    band.y_high[i] = t.acc[i] + t.acc_sd[i];
+  }
+  f.series.push_back(band);
+  f.series.push_back({"template (mean)", x, t.acc, {}, Series::Style::line, measured_colour, 2.0});
+  return f;
+}
+
+void add_wave_labels(Figure& f, const Waves& waves, const char* colour, const char* suffix) {
+  for (std::size_t k = 0; k < waves.size(); ++k)
+    if (waves[k].present)
+      f.labels.push_back({waves[k].t_s, waves[k].amplitude, std::string(1, wave_names[k]) + suffix, colour});
+}
+
+Figure versus(const char* title, const char* unit, const std::vector<double>& measured,
+              const std::vector<double>& simulated, double dt) {
+  const auto x = times(measured.size(), dt);
+  Figure f{title, "t from the onset of ventricular activation [s]", unit, {}, {}, 760, 320, true};
+  f.series.push_back({"measured (shifted)", x, measured, {}, Series::Style::line, measured_colour, 1.8});
+  f.series.push_back({"simulated", x, simulated, {}, Series::Style::line, simulated_colour, 1.8});
+  return f;
+}
+
+std::vector<double> last_cycle(const std::vector<double>& series, const model::Simulation& sim) {
+  const auto range = sim.last_cycle();
+  return {series.begin() + std::ptrdiff_t(range.first),
+          series.begin() + std::ptrdiff_t(range.first + range.count)};
+}
+
+Figure pv_loop(const model::Simulation& sim, const model::Circuit& c) {
+  Figure f{"Left ventricle: pressure-volume loop (last cycle)", "V_L [ml]", "P_L [mmHg]", {}, {}, 760, 440, false};
+  auto v = last_cycle(sim.volume_ml[c.left_ventricle], sim);
+  auto p = last_cycle(sim.pressure_mmHg[c.left_ventricle], sim);
+  v.push_back(v.front()), p.push_back(p.front());  // close the loop
+  f.series.push_back({"", v, p, {}, Series::Style::line, simulated_colour, 2.0});
+  return f;
+}
+
+Figure wiggers(const model::Simulation& sim, const model::Circuit& c) {
+  const auto range = sim.last_cycle();
+  const auto x = times(range.count, sim.dt);
+  Figure f{"Wiggers diagram (last cycle)", "t [s]", "pressure [mmHg]", {}, {}, 760, 340, true};
+  f.series.push_back({"aorta (" + c.nodes[c.aorta].name + ")", x, last_cycle(sim.pressure_mmHg[c.aorta], sim), {},
+                      Series::Style::line, "#0072B2", 1.8});
+  f.series.push_back({"left ventricle", x, last_cycle(sim.pressure_mmHg[c.left_ventricle], sim), {},
+                      Series::Style::line, "#D55E00", 1.8});
+  // The node that fills the left ventricle (the model has no atrium: the
+  // pulmonary veins feed the mitral valve).
+  for (const auto& b : c.branches)
+    if (b.to == c.left_ventricle && b.kind == model::BranchKind::valve)
+      f.series.push_back({"filling (" + c.nodes[b.from].name + ")", x, last_cycle(sim.pressure_mmHg[b.from], sim),
+                          {}, Series::Style::line, "#009E73", 1.4});
+  return f;
+}
+
+Figure lv_volume(const model::Simulation& sim, const model::Circuit& c) {
+  const auto range = sim.last_cycle();
+  Figure f{"Left-ventricular volume (last cycle)", "t [s]", "V_L [ml]", {}, {}, 760, 300, false};
+  f.series.push_back({"", times(range.count, sim.dt), last_cycle(sim.volume_ml[c.left_ventricle], sim), {},
+                      Series::Style::line, "#D55E00", 1.8});
+  return f;
+}
+
+Figure epochs_figure(const dsp::TemplateResult& r) {
+  Figure f{"Templates per epoch", "t [s]", "acceleration [" + acc_unit(r) + "]", {}, {}, 760, 340, true};
+  const char* palette[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000"};
+  std::size_t k = 0;
+  for (const auto& e : r.epochs) {
+    if (!e.result) continue;
+    char title[64];
+    std::snprintf(title, sizeof title, "%.0f-%.0f s (%zu)", e.start_s, e.end_s, e.result->count);
+    f.series.push_back({title, times(e.result->acc.size(), e.result->dt_s), e.result->acc, {}, Series::Style::line,
+                        palette[k++ % 7], 1.3});
+  }
+  return f;
+}
+
+// ---- sections --------------------------------------------------------------
+
+std::string table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+  std::ostringstream t;
+  t << "<table>";
+  // A table of name-value pairs has no header row.
+  if (std::any_of(header.begin(), header.end(), [](const std::string& h) { return !h.empty(); })) {
+    t << "<thead><tr>";
+    for (const auto& h : header) t << "<th>" << h << "</th>";
+    t << "</tr></thead>";
+  }
+  t << "<tbody>";
+  for (const auto& row : rows) {
+    t << "<tr>";
+    for (const auto& cell : row) t << "<td>" << cell << "</td>";
+    t << "</tr>";
+  }
+  t << "</tbody></table>\n";
+  return t.str();
+}
+
+std::string recording_section(const ReportInput& in) {
+  const auto& rec = *in.recording;
+  std::ostringstream s;
+  s << "<section id=\"recording\"><h2>Recording</h2>\n";
+  s << table({"", ""}, {{"file", escape(rec.source.string())},
+                        {"format", escape(rec.format)},
+                        {"duration", number(rec.duration_s(), "%.1f") + " s"},
+                        {"BCG channel", escape(in.acc_channel)},
+                        {"reference", escape(in.reference_channel)},
+                        {"start", escape(rec.metadata.start_time.value_or("not recorded"))},
+                        {"subject mass used", number(in.mass_kg, "%.1f") + " kg"}});
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& c : rec.channels)
+    rows.push_back({escape(c.name), escape(c.unit.empty() ? "unknown" : c.unit), number(c.rate_hz, "%g"),
+                    std::to_string(c.samples.size()), number(c.duration_s(), "%.1f"), std::to_string(c.nan_count()),
+                    number(100.0 * acquisition::clipped_fraction(c), "%.3f") + " %"});
+  s << table({"channel", "unit", "rate [Hz]", "samples", "duration [s]", "NaN", "clipped"}, rows);
+  s << "</section>\n";
+  return s.str();
+}
+
+std::string provenance_section(const ReportInput& in) {
+  const auto& p = in.provenance;
+  std::ostringstream s;
+  s << "<section id=\"provenance\"><h2>Provenance</h2>\n";
+  s << table({"", ""}, {{"program", "bcg " + escape(p.program_version)},
+                        {"command", "<code>" + escape(p.command_line) + "</code>"},
+                        {"input SHA-256", "<code>" + escape(p.input_sha256) + "</code>"}});
+  s << "<details><summary>Configuration used</summary><pre>" << escape(p.config_toml) << "</pre></details>\n";
+  s << "</section>\n";
+  return s.str();
+}
+
+std::string beats_section(const dsp::TemplateResult& r, const std::string& timeline, const std::string& histogram) {
+  std::map<dsp::BeatStatus, std::size_t> counts;
+  for (const auto& b : r.beats) counts[b.status] += 1;
+  std::ostringstream s;
+  s << "<section id=\"beats\"><h2>Beats</h2>\n";
+  std::vector<std::vector<std::string>> rows{{"detected", std::to_string(r.beats.size())}};
+  for (auto status : all_statuses)
+    rows.push_back({status == dsp::BeatStatus::kept ? "kept" : std::string("dropped: ") + dsp::to_string(status),
+                    std::to_string(counts[status])});
+  rows.push_back({"median beat length (kept)", number(r.median_beat_s, "%.3f") + " s"});
+  rows.push_back({"heart rate", number(r.heart_rate_bpm, "%.1f") + " bpm"});
+  s << table({"beats", "count"}, rows);
+  s << "<figure>" << timeline << "</figure>\n<figure>" << histogram << "</figure>\n</section>\n";
+  return s.str();
+}
+
+std::string wave_table(const Comparison& c) {
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t k = 0; k < wave_names.size(); ++k) {
+    const auto& m = c.measured_waves[k];
+    const auto& s = c.simulated_waves[k];
+    auto time = [](const Wave& w) { return w.present ? number(1000 * w.t_from_J_s, "%.0f") : std::string("absent"); };
+    auto amp = [](const Wave& w) { return w.present ? number(w.amplitude, "%.4g") : std::string("absent"); };
+    const bool both = m.present && s.present;
+    rows.push_back({std::string(1, wave_names[k]), time(m), time(s),
+                    both ? number(1000 * (m.t_from_J_s - s.t_from_J_s), "%+.0f") : "&ndash;", amp(m), amp(s),
+                    both ? number(m.amplitude - s.amplitude, "%+.4g") : "&ndash;"});
+  }
+  return table({"wave", "measured t-J [ms]", "simulated t-J [ms]", "difference [ms]", "measured f_A [dyne]",
+                "simulated f_A [dyne]", "difference [dyne]"},
+               rows);
+}
+
+std::string comparison_section(const ReportInput& in, const std::vector<std::string>& svgs) {
+  const auto& c = *in.comparison;
+  std::ostringstream s;
+  s << "<section id=\"comparison\"><h2>Model versus measurement</h2>\n";
+  s << "<p>The measured cycle starts at the reference peak and the simulated one at the onset of ventricular "
+       "activation; the measured cycle is shifted circularly by the lag that best aligns f_A: <strong>"
+    << number(1000 * c.shift_s, "%.0f")
+    << " ms</strong> (positive: the measured cycle starts that long after the simulated one). The simulated "
+       "signals went through the measurement's band-pass.</p>\n";
+  if (!in.measured->calibrated)
+    s << "<p class=\"warn\">The BCG channel is in unknown units (" << escape(acc_unit(*in.measured))
+      << "): the comparison is by shape only; RMSE and amplitude ratio are not physical.</p>\n";
+  auto row = [](const char* name, const SignalMetrics& m) {
+    return std::vector<std::string>{name, number(m.correlation, "%.3f"), number(m.rmse, "%.4g"),
+                                    number(m.amplitude_ratio, "%.3g"), number(m.fitted_scale, "%.3g")};
+  };
+  s << table({"signal", "correlation", "RMSE", "amplitude ratio (measured/simulated)", "least-squares scale"},
+             {row("f_A [dyne]", c.fA), row("f_V [g cm/s]", c.fV), row("f_D [g cm]", c.fD)});
+  for (const auto& svg : svgs) s << "<figure>" << svg << "</figure>\n";
+  s << "<h3>I-N waves</h3>\n" << wave_table(c) << "</section>\n";
+  return s.str();
+}
+
+std::string model_section(const ReportInput& in, const std::vector<std::string>& svgs) {
+  const auto& m = in.simulation->metrics;
+  std::ostringstream s;
+  s << "<section id=\"model\"><h2>Simulator</h2>\n";
+  s << "<p>Closed-loop model (" << escape(in.circuit->name) << "), " << m.cycles
+    << " cycles; metrics of the last cycle. The paper's values are its Table 2; clinical ranges from the "
+       "paper's sources (Maceira et al. 2006).</p>\n";
+  // Guidoboni et al. 2019, Table 2: closed-loop model values and normal clinical ranges.
+  struct Row {
+    const char* name;
+    const char* unit;
+    double left, right, paper_left, paper_right;
+    const char *clinical_left, *clinical_right;
+  };
+  const Row rows[] = {
+      {"EDV", "ml", m.left.EDV, m.right.EDV, 155.6, 157.7, "142 (102, 183)", "144 (98, 190)"},
+      {"ESV", "ml", m.left.ESV, m.right.ESV, 67.3, 68.8, "47 (27, 68)", "50 (22, 78)"},
+      {"SV", "ml", m.left.SV, m.right.SV, 88.2, 88.8, "95 (67, 123)", "94 (64, 124)"},
+      {"CO", "l/min", m.left.CO, m.right.CO, 6.6, 6.6, "4-8", "4-8"},
+      {"EF", "%", m.left.EF, m.right.EF, 56.7, 56.3, "67 (58, 76)", "66 (54, 78)"},
+  };
+  std::vector<std::vector<std::string>> table_rows;
+  for (const auto& r : rows)
+    table_rows.push_back({r.name, r.unit, number(r.left, "%.1f"), number(r.paper_left, "%.1f"), r.clinical_left,
+                          number(r.right, "%.1f"), number(r.paper_right, "%.1f"), r.clinical_right});
+  table_rows.push_back({"EDP", "mmHg", number(m.left.EDP, "%.1f"), "&ndash;", "&ndash;", number(m.right.EDP, "%.1f"),
+                        "&ndash;", "&ndash;"});
+  s << table({"", "unit", "LV", "LV (paper)", "LV clinical", "RV", "RV (paper)", "RV clinical"}, table_rows);
+  s << table({"aortic pressure", "mmHg"}, {{"systolic", number(m.aortic_systolic, "%.1f")},
+                                           {"diastolic", number(m.aortic_diastolic, "%.1f")},
+                                           {"mean", number(m.aortic_mean, "%.1f")}});
+  for (const auto& svg : svgs) s << "<figure>" << svg << "</figure>\n";
+  s << "</section>\n";
+  return s.str();
+}
+
+constexpr const char* style = R"css(
+body { font-family: Helvetica, Arial, sans-serif; max-width: 980px; margin: 2em auto; color: #222; line-height: 1.4; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 2em; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
+th, td { border: 1px solid #ddd; padding: 0.25em 0.6em; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+thead th { background: #f3f3f3; }
+figure { margin: 1em 0; } figure svg { width: 100%; height: auto; }
+pre { background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em; }
+.warn { background: #fff4e0; border-left: 4px solid #E69F00; padding: 0.5em 0.8em; }
+nav a { margin-right: 1em; }
+)css";
+
+}  // namespace
+
+std::string report_html(const ReportInput& in) {
+  if (!in.recording || !in.measured || !in.circuit || !in.simulation || !in.comparison)
+    throw Error(ErrorKind::usage, "report", "an incomplete report input", "recording, template, simulation, comparison");
+  const auto& r = *in.measured;
+  const auto& c = *in.comparison;
+  const double dt = c.measured_aligned.dt_s;
+
+  std::vector<Figure> figures{beat_timeline(r), beat_histogram(r), template_overlay(r)};
+  Figure fA = versus("f_A: measured versus simulated", "f_A [dyne]", c.measured_aligned.fA_dyne, c.simulated.fA_dyne, dt);
+  add_wave_labels(fA, c.measured_waves, measured_colour, "");
+  add_wave_labels(fA, c.simulated_waves, simulated_colour, "'");
+  figures.push_back(fA);
+  figures.push_back(versus("f_V: measured versus simulated", "f_V [g cm/s]", c.measured_aligned.fV_g_cm_s,
+                           c.simulated.fV_g_cm_s, dt));
+  figures.push_back(versus("f_D: measured versus simulated", "f_D [g cm]", c.measured_aligned.fD_g_cm,
+                           c.simulated.fD_g_cm, dt));
+  figures.push_back(pv_loop(*in.simulation, *in.circuit));
+  figures.push_back(wiggers(*in.simulation, *in.circuit));
+  figures.push_back(lv_volume(*in.simulation, *in.circuit));
+  const bool with_epochs = !r.epochs.empty();
+  if (with_epochs) figures.push_back(epochs_figure(r));
+  const auto svgs = render_svg(figures);
+
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+       << "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+       << "<title>BCG report: " << escape(in.recording->source.filename().string()) << "</title>\n"
+       << "<style>" << style << "</style></head><body>\n";
+  html << "<h1>Ballistocardiogram: model versus measurement</h1>\n<p>"
+       << escape(in.recording->source.filename().string())
+       << " against the closed-loop model of Guidoboni et al. (2019).</p>\n";
+  html << "<nav><a href=\"#recording\">Recording</a><a href=\"#beats\">Beats</a><a href=\"#template\">Template</a>"
+       << "<a href=\"#comparison\">Model vs measurement</a><a href=\"#model\">Simulator</a>"
+       << (with_epochs ? "<a href=\"#epochs\">Epochs</a>" : "") << "<a href=\"#provenance\">Provenance</a></nav>\n";
+  html << recording_section(in);
+  html << beats_section(r, svgs[0], svgs[1]);
+  html << "<section id=\"template\"><h2>Template</h2>\n<p>" << r.overall.count << " kept beats, each resampled to "
+       << number(double(r.overall.acc.size()) * r.overall.dt_s, "%.2f")
+       << " s, aligned and averaged; grey: the kept beats; band: +-1 SD.</p>\n<figure>" << svgs[2]
+       << "</figure>\n</section>\n";
+  html << comparison_section(in, {svgs[3], svgs[4], svgs[5]});
+  html << model_section(in, {svgs[6], svgs[7], svgs[8]});
+  if (with_epochs) {
+    html << "<section id=\"epochs\"><h2>Epochs</h2>\n";
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& e : r.epochs)
+      rows.push_back({number(e.start_s, "%.0f") + "-" + number(e.end_s, "%.0f") + " s", std::to_string(e.beats),
+                      std::to_string(e.kept), e.result ? "drawn below" : escape(e.note)});
+    html << table({"epoch", "beats", "kept", "template"}, rows) << "<figure>" << svgs[9] << "</figure>\n</section>\n";
+  }
+  html << provenance_section(in);
+  html << "</body></html>\n";
+  return html.str();
+}
+
+}  // namespace bcg::compare

@@ -1,0 +1,80 @@
+// bcg compare: a template.csv of `bcg process` against the simulator.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "bcg/compare/sources.hpp"
+#include "commands.hpp"
+#include "comparison.hpp"
+#include "dsp_config.hpp"
+#include "output_dir.hpp"
+
+namespace bcg::tools {
+namespace {
+
+struct CompareArgs {
+  std::string template_csv;
+  SimulatedSideOptions simulated;
+  double mass_kg = 0.0;
+  std::string out;
+  bool force = false;
+};
+
+// The median beat length from the summary.json beside the template, if any.
+std::optional<double> median_beat_beside(const std::filesystem::path& template_csv) {
+  const auto summary = template_csv.parent_path() / "summary.json";
+  std::ifstream in(summary);
+  if (!in) return std::nullopt;
+  const auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.contains("median_beat_s") || !j["median_beat_s"].is_number())
+    fail_data(summary.string(), "no number median_beat_s", "a summary.json written by bcg process");
+  return j["median_beat_s"].get<double>();
+}
+
+void run_compare(const CompareArgs& args) {
+  const std::filesystem::path template_csv(args.template_csv);
+  // The band-pass the measurement went through: the config.toml beside the
+  // template when there is one (bcg process writes it), else the defaults.
+  dsp::PipelineConfig pipeline;
+  const auto config = template_csv.parent_path() / "config.toml";
+  if (std::filesystem::exists(config)) DspSettings{}.load_file(config, pipeline);
+  const auto measured = compare::read_template_csv(template_csv, args.mass_kg);
+  if (std::filesystem::exists(config)) {
+    const auto rows = std::size_t(std::lround(pipeline.resample.cycle_s * pipeline.resample.output_rate_hz));
+    if (measured.fA_dyne.size() != rows)
+      fail_data(template_csv.string(), std::to_string(measured.fA_dyne.size()) + " rows",
+                std::to_string(rows) + " (cycle_s x output_rate_hz of " + config.string() + ")");
+  }
+  const double cycle_s = double(measured.fA_dyne.size()) * measured.dt_s;
+  const auto side = simulated_side(args.simulated, pipeline.bandpass, cycle_s,
+                                   args.simulated.fit_heart_rate ? median_beat_beside(template_csv) : std::nullopt);
+  const auto comparison = compare::compare(measured, side.cycle);
+
+  StagedOutput out(args.out, args.force);
+  write_comparison(out.path(), comparison);
+  out.commit();
+  std::printf("shift %.0f ms; f_A correlation %.3f, f_V %.3f, f_D %.3f; written to %s\n", 1000 * comparison.shift_s,
+              comparison.fA.correlation, comparison.fV.correlation, comparison.fD.correlation, args.out.c_str());
+}
+
+void add_compare_command(CLI::App& root) {
+  auto args = std::make_shared<CompareArgs>();
+  auto* cmd = root.add_subcommand("compare",
+                                  "Compare a template.csv with the simulated BCG; write DIR/comparison.json and "
+                                  "DIR/comparison_cycles.csv");
+  cmd->add_option("--template", args->template_csv, "template.csv written by bcg process")->required();
+  args->simulated.add_to(*cmd, /*with_simulation_dir=*/true);
+  cmd->add_option("--mass-kg", args->mass_kg, "The subject's mass in kg (f_A = M a)")->required();
+  cmd->add_option("--out", args->out, "Output folder (must not exist, unless --force)")->required();
+  cmd->add_flag("--force", args->force, "Replace an existing output folder once the new one is complete");
+  cmd->callback([args] { run_compare(*args); });
+}
+
+}  // namespace
+
+BCG_COMMAND(60, add_compare_command);
+
+}  // namespace bcg::tools
