@@ -117,6 +117,32 @@ TEST_F(CompareCli, MassScalesTheForcesAndNotTheirShape) {
   EXPECT_NEAR(heavy["fA"]["correlation"].get<double>(), light["fA"]["correlation"].get<double>(), 1e-12);
 }
 
+TEST_F(CompareCli, FitHeartRateRunsTheModelAtTheMedianBeat) {
+  ScratchDir dir;
+  // A processed folder whose summary says the beats were 1.0 s long.
+  fs::copy(at("processed"), dir / "slow");
+  auto summary = nlohmann::json::parse(read_text(dir / "slow" / "summary.json"));
+  summary["median_beat_s"] = 1.0;
+  write_text(dir / "slow" / "summary.json", summary.dump());
+  const auto slow = (dir / "slow" / "template.csv").string();
+  const auto fitted =
+      run_bcg({"compare", "--template", slow, "--mass-kg", "78", "--fit-heart-rate", "--out", (dir / "a").string()});
+  ASSERT_EQ(fitted.exit_code, 0) << fitted.err;
+  EXPECT_NE(fitted.out.find("model Tc 1.000 s"), std::string::npos) << fitted.out;
+  const auto own = run_bcg({"compare", "--template", slow, "--mass-kg", "78", "--out", (dir / "b").string()});
+  ASSERT_EQ(own.exit_code, 0) << own.err;
+  EXPECT_NE(own.out.find("model Tc 0.800 s"), std::string::npos) << own.out;
+  // The synthesis beat at 0.8 s: the model at 1.0 s, squeezed to the template's cycle, fits it worse.
+  const auto a = nlohmann::json::parse(read_text(dir / "a" / "comparison.json"));
+  const auto b = nlohmann::json::parse(read_text(dir / "b" / "comparison.json"));
+  EXPECT_LT(a["fA"]["correlation"].get<double>(), b["fA"]["correlation"].get<double>());
+  // Fitting needs a model to re-run.
+  const auto both = run_bcg({"compare", "--template", slow, "--mass-kg", "78", "--fit-heart-rate", "--simulation",
+                             at("sim").string(), "--out", (dir / "c").string()});
+  EXPECT_EQ(both.exit_code, 2) << both.err;
+  EXPECT_FALSE(fs::exists(dir / "c"));
+}
+
 TEST_F(CompareCli, AbsurdMassIsRefused) {
   ScratchDir dir;
   for (const char* mass : {"0", "-70", "19", "301"})

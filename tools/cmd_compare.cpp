@@ -56,8 +56,9 @@ void run_compare(const CompareArgs& args) {
   StagedOutput out(args.out, args.force);
   write_comparison(out.path(), comparison);
   out.commit();
-  std::printf("shift %.0f ms; f_A correlation %.3f, f_V %.3f, f_D %.3f; written to %s\n", 1000 * comparison.shift_s,
-              comparison.fA.correlation, comparison.fV.correlation, comparison.fD.correlation, args.out.c_str());
+  std::printf("model Tc %.3f s; shift %.0f ms; f_A correlation %.3f, f_V %.3f, f_D %.3f; written to %s\n",
+              side.period_s, 1000 * comparison.shift_s, comparison.fA.correlation, comparison.fV.correlation,
+              comparison.fD.correlation, args.out.c_str());
 }
 
 void add_compare_command(CLI::App& root) {
@@ -68,8 +69,7 @@ void add_compare_command(CLI::App& root) {
   cmd->add_option("--template", args->template_csv, "template.csv written by bcg process")->required();
   args->simulated.add_to(*cmd, /*with_simulation_dir=*/true);
   cmd->add_option("--mass-kg", args->mass_kg, "The subject's mass in kg (f_A = M a)")->required();
-  cmd->add_option("--out", args->out, "Output folder (must not exist, unless --force)")->required();
-  cmd->add_flag("--force", args->force, "Replace an existing output folder once the new one is complete");
+  add_output_folder_options(*cmd, args->out, args->force);
   cmd->callback([args] { run_compare(*args); });
 }
 

@@ -36,8 +36,7 @@ void add_process_command(CLI::App& root) {
   cmd->add_option("file", args->file, "Recording (CSV/TSV, LabChart text or MAT, WAV/FLAC, EDF)")->required();
   args->recording.add_to(*cmd);
   args->pipeline.add_to(*cmd);
-  cmd->add_option("--out", args->out, "Output folder (must not exist, unless --force)")->required();
-  cmd->add_flag("--force", args->force, "Replace an existing output folder once the new one is complete");
+  add_output_folder_options(*cmd, args->out, args->force);
   cmd->callback([args] { run_process(*args); });
 }
 

@@ -101,8 +101,7 @@ void add_report_command(CLI::App& root) {
   cmd->add_flag("--fit-heart-rate", args->simulated.fit_heart_rate,
                 "Run the model at Tc = the measured median beat length instead of its own Tc");
   cmd->add_option("--mass-kg", args->mass_kg, "The subject's mass in kg (default: the recording's, if it has one)");
-  cmd->add_option("--out", args->out, "Output folder (must not exist, unless --force)")->required();
-  cmd->add_flag("--force", args->force, "Replace an existing output folder once the new one is complete");
+  add_output_folder_options(*cmd, args->out, args->force);
   cmd->callback([args] { run_report(*args); });
 }
 

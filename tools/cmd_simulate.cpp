@@ -55,8 +55,7 @@ void add_simulate_command(CLI::App& root) {
   args->model.add_to(*cmd);
   cmd->add_option("--dt", args->dt, "Output step in s (rounded so a cycle holds whole steps)");
   cmd->add_option("--rtol", args->rtol, "Solver relative tolerance");
-  cmd->add_option("--out", args->out, "Output folder (must not exist, unless --force)")->required();
-  cmd->add_flag("--force", args->force, "Replace an existing output folder once the new one is complete");
+  add_output_folder_options(*cmd, args->out, args->force);
   cmd->add_flag("--json", args->json, "Also print metrics.json to stdout");
   cmd->callback([args] { run_simulate(*args); });
 }

@@ -169,8 +169,7 @@ void add_sweep_command(CLI::App& root) {
   cmd->add_flag("--steady", args->steady, "Run each step until periodic")->excludes(cycles);
   args->model.add_to(*cmd, /*with_preset=*/false);
   cmd->add_option("--threads", args->threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--out", args->out, "Output folder (must not exist, unless --force)")->required();
-  cmd->add_flag("--force", args->force, "Replace an existing output folder once the new one is complete");
+  add_output_folder_options(*cmd, args->out, args->force);
   cmd->callback([args] { run_sweep(*args); });
 }
 

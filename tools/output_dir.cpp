@@ -5,6 +5,8 @@
 #include <random>
 #include <system_error>
 
+#include <CLI/CLI.hpp>
+
 #include "bcg/error.hpp"
 #include "interrupt.hpp"
 
@@ -82,6 +84,11 @@ void StagedOutput::commit() {
   });
   std::error_code ec;
   if (!old.empty()) fs::remove_all(old, ec);
+}
+
+void add_output_folder_options(CLI::App& command, std::string& out, bool& force) {
+  command.add_option("--out", out, "Output folder (must not exist, unless --force)")->required();
+  command.add_flag("--force", force, "Replace an existing output folder once the new one is complete");
 }
 
 }  // namespace bcg::tools

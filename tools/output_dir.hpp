@@ -8,8 +8,16 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+
+namespace CLI {
+class App;
+}
 
 namespace bcg::tools {
+
+/// --out DIR (required) and --force, as every command that writes a folder has them.
+void add_output_folder_options(CLI::App& command, std::string& out, bool& force);
 
 class StagedOutput {
  public:
