@@ -35,6 +35,7 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of inputs, for provenance
+find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Random's Sobol sequence, Boost.Math's normal quantile
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)

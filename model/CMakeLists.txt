@@ -8,7 +8,7 @@ target_include_directories(bcg_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bcg_model PUBLIC bcg_error
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense
-          Eigen3::Eigen tomlplusplus::tomlplusplus)
+          Eigen3::Eigen tomlplusplus::tomlplusplus Boost::headers)
 
 # The built-in netlist, compiled in as a string literal (re-generated when it changes).
 set(BCG_DEFAULT_CIRCUIT ${CMAKE_CURRENT_SOURCE_DIR}/circuits/default.toml)
