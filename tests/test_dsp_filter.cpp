@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <thread>
+#include <vector>
 
 #include "bcg/dsp/filter.hpp"
 #include "bcg/error.hpp"
@@ -91,6 +93,26 @@ TEST(DspFilter, RefusesBadParametersWithAClearError) {
   std::vector<double> with_nan(1000, 0.0);
   with_nan[500] = NAN;
   EXPECT_THROW((void)bcg::dsp::bandpass(with_nan, 1000.0), bcg::Error);
+}
+
+// FFTW's planner is not thread-safe: threads that each plan new lengths at
+// once (the runs of a sensitivity study) crashed before planning took a lock.
+TEST(DspFilter, PeriodicBandPassFromManyThreadsEqualsOneThread) {
+  auto signal = [](std::size_t n) {
+    std::vector<double> x(n);
+    for (std::size_t i = 0; i < n; ++i) x[i] = std::sin(2 * std::numbers::pi * 3.0 * double(i) / double(n)) + 0.01 * double(i % 7);
+    return x;
+  };
+  std::vector<std::vector<double>> expected;
+  for (std::size_t n = 500; n < 540; ++n) expected.push_back(bcg::dsp::bandpass_periodic(signal(n), 1000.0));
+  std::vector<std::vector<std::vector<double>>> got(4);
+  std::vector<std::thread> threads;
+  for (std::size_t t = 0; t < got.size(); ++t)
+    threads.emplace_back([&, t] {
+      for (std::size_t n = 500; n < 540; ++n) got[t].push_back(bcg::dsp::bandpass_periodic(signal(n), 1000.0));
+    });
+  for (auto& t : threads) t.join();
+  for (const auto& g : got) EXPECT_EQ(g, expected);
 }
 
 }  // namespace

@@ -3,11 +3,20 @@
 #include <algorithm>
 #include <map>
 #include <memory>
+#include <mutex>
 
 #include <fftw3.h>
 
 namespace bcg::dsp::detail {
 namespace {
+
+// FFTW's planner is not thread-safe (only fftw_execute is): creating and
+// destroying plans takes this lock, so threads with their own caches can
+// filter at once (a sensitivity study's runs).
+std::mutex& planner_mutex() {
+  static std::mutex m;
+  return m;
+}
 
 // One length's plans and aligned buffers. Planning with FFTW_ESTIMATE does not
 // touch the buffers, and reusing a plan for many beats of one length keeps
@@ -20,6 +29,7 @@ struct Plans {
   fftw_plan inverse;
 
   explicit Plans(std::size_t length) : n(length) {
+    std::lock_guard lock(planner_mutex());
     real = fftw_alloc_real(n);
     spectrum = fftw_alloc_complex(n / 2 + 1);
     forward = fftw_plan_dft_r2c_1d(static_cast<int>(n), real, spectrum, FFTW_ESTIMATE);
@@ -28,6 +38,7 @@ struct Plans {
   Plans(const Plans&) = delete;
   Plans& operator=(const Plans&) = delete;
   ~Plans() {
+    std::lock_guard lock(planner_mutex());
     fftw_destroy_plan(forward);
     fftw_destroy_plan(inverse);
     fftw_free(real);
