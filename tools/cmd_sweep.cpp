@@ -1,21 +1,16 @@
 // bcg sweep: the heart-failure study of section IV-C. For each percentage, the
 // preset (hfref: qL lowered; hfpef: ELD raised) is run to its last cycle; the
 // table of Figs. 8 and 9 and the BCG waveforms of Fig. 10 are written.
-#include <unistd.h>
-
-#include <atomic>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <exception>
 #include <memory>
-#include <mutex>
-#include <thread>
 
 #include "bcg/error.hpp"
 #include "commands.hpp"
 #include "model_options.hpp"
 #include "output_dir.hpp"
+#include "parallel.hpp"
 
 namespace bcg::tools {
 namespace {
@@ -64,32 +59,6 @@ std::string number_text(double v) {
   return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, v).ptr);
 }
 
-class Progress {
- public:
-  explicit Progress(std::size_t total) : total_(total), shown_(isatty(STDERR_FILENO) != 0) { draw(); }
-  void step() {
-    std::lock_guard lock(mutex_);
-    ++done_;
-    draw();
-  }
-  ~Progress() {
-    if (shown_) std::fputc('\n', stderr);
-  }
-
- private:
-  void draw() {
-    if (!shown_) return;
-    const int width = 30;
-    const int filled = static_cast<int>(width * done_ / std::max<std::size_t>(total_, 1));
-    std::fprintf(stderr, "\rsweep [%.*s%*s] %zu/%zu", filled, "##############################", width - filled, "",
-                 done_, total_);
-    std::fflush(stderr);
-  }
-  std::mutex mutex_;
-  std::size_t total_, done_ = 0;
-  bool shown_;
-};
-
 void run_sweep(const SweepArgs& args) {
   if (args.preset != "hfref" && args.preset != "hfpef")
     fail_usage("--preset", "'" + args.preset + "'", "hfref (qL lowered) or hfpef (ELD raised)");
@@ -109,24 +78,16 @@ void run_sweep(const SweepArgs& args) {
   // One simulation per step, spread over the cores (each run has its own SUNDIALS context).
   std::vector<model::Simulation> runs(steps.size());
   std::vector<std::exception_ptr> errors(steps.size());
-  std::atomic<std::size_t> next{0};
-  const unsigned cores = args.threads > 0 ? static_cast<unsigned>(args.threads) : std::max(1u, std::thread::hardware_concurrency());
-  const unsigned workers = std::min<unsigned>(cores, static_cast<unsigned>(steps.size()));
   {
-    Progress progress(steps.size());
-    std::vector<std::thread> pool;
-    for (unsigned w = 0; w < workers; ++w)
-      pool.emplace_back([&] {
-        for (std::size_t i; (i = next++) < steps.size();) {
-          try {
-            runs[i] = model::simulate(circuit, parameters[i], config);
-          } catch (...) {
-            errors[i] = std::current_exception();
-          }
-          progress.step();
-        }
-      });
-    for (auto& t : pool) t.join();
+    Progress progress("sweep", steps.size());
+    parallel_for(steps.size(), worker_count(args.threads), [&](std::size_t i) {
+      try {
+        runs[i] = model::simulate(circuit, parameters[i], config);
+      } catch (...) {
+        errors[i] = std::current_exception();  // reported in step order below
+      }
+      progress.step();
+    });
   }
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
