@@ -62,3 +62,15 @@ TEST(Figures, MissingGnuplotIsAClearError) {
     EXPECT_NE(std::string(e.what()).find("gnuplot-nox"), std::string::npos) << e.what();
   }
 }
+
+// Bar charts by category: named ticks in place of numbers, boxes side by side.
+TEST(Figures, NamedTicksLabelTheCategories) {
+  cmp::Figure f;
+  f.title = "bars";
+  f.box_width = 0.4;
+  f.xtics = {{0.0, "qL"}, {1.0, "ELS'"}, {2.0, "C15"}};
+  cmp::Series s{"S1", {-0.2, 0.8, 1.8}, {0.5, 0.3, 0.01}, {}, cmp::Series::Style::boxes, "#0072B2", 1.0};
+  f.series.push_back(s);
+  const auto svg = cmp::render_svg({f}).at(0);
+  for (const char* tick : {">qL<", ">ELS'<", ">C15<"}) EXPECT_NE(svg.find(tick), std::string::npos) << tick;
+}

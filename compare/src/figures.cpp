@@ -147,6 +147,13 @@ std::vector<std::string> render_svg(const std::vector<Figure>& figures) {
            << "set ylabel " << quoted(fig.ylabel) << "\n"
            << "set grid lc rgb '#dddddd'\nset border 3\nset tics nomirror\nset style fill solid\n"
            << (fig.legend ? "set key outside right top\n" : "unset key\n");
+    if (!fig.xtics.empty()) {
+      script << "set xtics (";
+      for (std::size_t t = 0; t < fig.xtics.size(); ++t)
+        script << (t ? ", " : "") << quoted(fig.xtics[t].second) << " " << fig.xtics[t].first;
+      script << ")\nset xrange [" << fig.xtics.front().first - 0.6 << ":" << fig.xtics.back().first + 0.6 << "]\n";
+    }
+    if (fig.box_width > 0) script << "set boxwidth " << fig.box_width << " absolute\n";
     for (const auto& label : fig.labels)
       script << "set label " << quoted(label.text) << " at " << label.x << "," << label.y
              << " center offset 0,0.8 tc rgb " << quoted(label.color) << " front\n";

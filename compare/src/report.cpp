@@ -9,6 +9,7 @@
 
 #include "bcg/compare/figures.hpp"
 #include "bcg/error.hpp"
+#include "html.hpp"
 
 namespace bcg::compare {
 namespace {
@@ -36,27 +37,6 @@ constexpr dsp::BeatStatus all_statuses[] = {dsp::BeatStatus::kept,      dsp::Bea
                                             dsp::BeatStatus::amplitude, dsp::BeatStatus::low_correlation,
                                             dsp::BeatStatus::large_lag};
 
-std::string escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-std::string number(double v, const char* format = "%.4g") {
-  if (!std::isfinite(v)) return "&ndash;";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, format, v);
-  return buffer;
-}
-
 std::vector<double> times(std::size_t n, double dt, double scale = 1.0) {
   std::vector<double> t(n);
   for (std::size_t i = 0; i < n; ++i) t[i] = double(i) * dt * scale;
@@ -68,7 +48,7 @@ std::string acc_unit(const dsp::TemplateResult& r) { return r.unit.empty() ? "ra
 // ---- figures ---------------------------------------------------------------
 
 Figure beat_timeline(const dsp::TemplateResult& r) {
-  Figure f{"Beat lengths over the recording", "time [min]", "beat length [s]", {}, {}, 760, 300, true};
+  Figure f{"Beat lengths over the recording", "time [min]", "beat length [s]", {}, {}, 760, 300, true, {}, 0.0};
   for (auto status : all_statuses) {
     Series s{dsp::to_string(status), {}, {}, {}, Series::Style::points, status_colour(status), 1.0};
     for (const auto& b : r.beats)
@@ -79,7 +59,7 @@ Figure beat_timeline(const dsp::TemplateResult& r) {
 }
 
 Figure beat_histogram(const dsp::TemplateResult& r) {
-  Figure f{"Histogram of beat lengths (20 ms bins)", "beat length [s]", "beats", {}, {}, 760, 280, true};
+  Figure f{"Histogram of beat lengths (20 ms bins)", "beat length [s]", "beats", {}, {}, 760, 280, true, {}, 0.0};
   const double bin = 0.02;
   std::map<long, std::pair<int, int>> counts;  // bin -> kept, dropped
   for (const auto& b : r.beats) {
@@ -105,7 +85,7 @@ Figure template_overlay(const dsp::TemplateResult& r) {
   const auto& t = r.overall;
   const auto x = times(t.acc.size(), t.dt_s);
   Figure f{"Kept beats, template and its +-1 SD band (" + std::to_string(t.count) + " beats)", "t [s]",
-           "acceleration [" + acc_unit(r) + "]", {}, {}, 760, 360, true};
+           "acceleration [" + acc_unit(r) + "]", {}, {}, 760, 360, true, {}, 0.0};
   // Every kept beat, each drawn through at most 160 of its samples so that a
   // night's worth of beats still makes a light figure.
   const std::size_t stride = std::max<std::size_t>(1, x.size() / 160);
@@ -135,7 +115,7 @@ void add_wave_labels(Figure& f, const Waves& waves, const char* colour, const ch
 Figure versus(const char* title, const char* unit, const std::vector<double>& measured,
               const std::vector<double>& simulated, double dt) {
   const auto x = times(measured.size(), dt);
-  Figure f{title, "t from the onset of ventricular activation [s]", unit, {}, {}, 760, 320, true};
+  Figure f{title, "t from the onset of ventricular activation [s]", unit, {}, {}, 760, 320, true, {}, 0.0};
   f.series.push_back({"measured (shifted)", x, measured, {}, Series::Style::line, measured_colour, 1.8});
   f.series.push_back({"simulated", x, simulated, {}, Series::Style::line, simulated_colour, 1.8});
   return f;
@@ -148,7 +128,7 @@ std::vector<double> last_cycle(const std::vector<double>& series, const model::S
 }
 
 Figure pv_loop(const model::Simulation& sim, const model::Circuit& c) {
-  Figure f{"Left ventricle: pressure-volume loop (last cycle)", "V_L [ml]", "P_L [mmHg]", {}, {}, 760, 440, false};
+  Figure f{"Left ventricle: pressure-volume loop (last cycle)", "V_L [ml]", "P_L [mmHg]", {}, {}, 760, 440, false, {}, 0.0};
   auto v = last_cycle(sim.volume_ml[c.left_ventricle], sim);
   auto p = last_cycle(sim.pressure_mmHg[c.left_ventricle], sim);
   v.push_back(v.front()), p.push_back(p.front());  // close the loop
@@ -159,7 +139,7 @@ Figure pv_loop(const model::Simulation& sim, const model::Circuit& c) {
 Figure wiggers(const model::Simulation& sim, const model::Circuit& c) {
   const auto range = sim.last_cycle();
   const auto x = times(range.count, sim.dt);
-  Figure f{"Wiggers diagram (last cycle)", "t [s]", "pressure [mmHg]", {}, {}, 760, 340, true};
+  Figure f{"Wiggers diagram (last cycle)", "t [s]", "pressure [mmHg]", {}, {}, 760, 340, true, {}, 0.0};
   f.series.push_back({"aorta (" + c.nodes[c.aorta].name + ")", x, last_cycle(sim.pressure_mmHg[c.aorta], sim), {},
                       Series::Style::line, "#0072B2", 1.8});
   f.series.push_back({"left ventricle", x, last_cycle(sim.pressure_mmHg[c.left_ventricle], sim), {},
@@ -175,14 +155,14 @@ Figure wiggers(const model::Simulation& sim, const model::Circuit& c) {
 
 Figure lv_volume(const model::Simulation& sim, const model::Circuit& c) {
   const auto range = sim.last_cycle();
-  Figure f{"Left-ventricular volume (last cycle)", "t [s]", "V_L [ml]", {}, {}, 760, 300, false};
+  Figure f{"Left-ventricular volume (last cycle)", "t [s]", "V_L [ml]", {}, {}, 760, 300, false, {}, 0.0};
   f.series.push_back({"", times(range.count, sim.dt), last_cycle(sim.volume_ml[c.left_ventricle], sim), {},
                       Series::Style::line, "#D55E00", 1.8});
   return f;
 }
 
 Figure epochs_figure(const dsp::TemplateResult& r) {
-  Figure f{"Templates per epoch", "t [s]", "acceleration [" + acc_unit(r) + "]", {}, {}, 760, 340, true};
+  Figure f{"Templates per epoch", "t [s]", "acceleration [" + acc_unit(r) + "]", {}, {}, 760, 340, true, {}, 0.0};
   const char* palette[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000"};
   std::size_t k = 0;
   for (const auto& e : r.epochs) {
@@ -196,25 +176,6 @@ Figure epochs_figure(const dsp::TemplateResult& r) {
 }
 
 // ---- sections --------------------------------------------------------------
-
-std::string table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
-  std::ostringstream t;
-  t << "<table>";
-  // A table of name-value pairs has no header row.
-  if (std::any_of(header.begin(), header.end(), [](const std::string& h) { return !h.empty(); })) {
-    t << "<thead><tr>";
-    for (const auto& h : header) t << "<th>" << h << "</th>";
-    t << "</tr></thead>";
-  }
-  t << "<tbody>";
-  for (const auto& row : rows) {
-    t << "<tr>";
-    for (const auto& cell : row) t << "<td>" << cell << "</td>";
-    t << "</tr>";
-  }
-  t << "</tbody></table>\n";
-  return t.str();
-}
 
 std::string recording_section(const ReportInput& in) {
   const auto& rec = *in.recording;
@@ -341,19 +302,6 @@ std::string model_section(const ReportInput& in, const std::vector<std::string>&
   return s.str();
 }
 
-constexpr const char* style = R"css(
-body { font-family: Helvetica, Arial, sans-serif; max-width: 980px; margin: 2em auto; color: #222; line-height: 1.4; }
-h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 2em; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
-th, td { border: 1px solid #ddd; padding: 0.25em 0.6em; text-align: right; }
-th:first-child, td:first-child { text-align: left; }
-thead th { background: #f3f3f3; }
-figure { margin: 1em 0; } figure svg { width: 100%; height: auto; }
-pre { background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em; }
-.warn { background: #fff4e0; border-left: 4px solid #E69F00; padding: 0.5em 0.8em; }
-nav a { margin-right: 1em; }
-)css";
-
 }  // namespace
 
 std::string report_html(const ReportInput& in) {
@@ -383,7 +331,7 @@ std::string report_html(const ReportInput& in) {
   html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
        << "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
        << "<title>BCG report: " << escape(in.recording->source.filename().string()) << "</title>\n"
-       << "<style>" << style << "</style></head><body>\n";
+       << "<style>" << page_style << "</style></head><body>\n";
   html << "<h1>Ballistocardiogram: model versus measurement</h1>\n<p>"
        << escape(in.recording->source.filename().string())
        << " against the closed-loop model of Guidoboni et al. (2019).</p>\n";

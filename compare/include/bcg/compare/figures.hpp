@@ -9,6 +9,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace bcg::compare {
@@ -35,6 +36,9 @@ struct Figure {
   std::vector<Label> labels;
   int width = 760, height = 340;  ///< pixels
   bool legend = true;
+  /// Named ticks on the x axis instead of numbers (bar charts by category).
+  std::vector<std::pair<double, std::string>> xtics;
+  double box_width = 0.0;  ///< boxes: width in x units; 0: adjacent boxes touch
 };
 
 /// Renders every figure with one gnuplot process; returns <svg> elements,

@@ -1,0 +1,18 @@
+// What the HTML reports share: escaping, numbers, tables and one style sheet.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace bcg::compare {
+
+/// Text made safe inside HTML elements and attributes.
+std::string escape(const std::string& text);
+/// A number through printf's `format`; a dash for NaN or infinity.
+std::string number(double v, const char* format = "%.4g");
+/// A table; with an all-empty header, rows of name-value pairs without a header row.
+std::string table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows);
+
+extern const char* const page_style;
+
+}  // namespace bcg::compare
