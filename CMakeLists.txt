@@ -48,6 +48,9 @@ set_target_properties(edflib::edflib PROPERTIES
   IMPORTED_LOCATION ${EDFLIB_LIBRARY}
   INTERFACE_INCLUDE_DIRECTORIES ${EDFLIB_INCLUDE_DIR})
 
+# MPI is optional: with it, `mpirun -np N bcg sensitivity` splits a study over ranks.
+find_package(MPI COMPONENTS CXX)
+
 add_subdirectory(acquisition)
 add_subdirectory(dsp)
 add_subdirectory(model)

@@ -3,3 +3,7 @@ add_executable(bcg ${BCG_TOOL_SOURCES})
 target_compile_definitions(bcg PRIVATE BCG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(bcg PRIVATE bcg_acquisition bcg_dsp bcg_model bcg_compare
   CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus PkgConfig::SNDFILE)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(bcg PRIVATE BCG_WITH_MPI)
+  target_link_libraries(bcg PRIVATE MPI::MPI_CXX)
+endif()

@@ -10,3 +10,9 @@ foreach(source ${BCG_BENCH_SOURCES})
   target_compile_definitions(${name} PRIVATE BCG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
 endforeach()
+
+# The study's runs as bcg sensitivity makes them: its sources from tools/.
+target_sources(bench_sensitivity PRIVATE ${PROJECT_SOURCE_DIR}/tools/study.cpp ${PROJECT_SOURCE_DIR}/tools/parallel.cpp
+  ${PROJECT_SOURCE_DIR}/tools/interrupt.cpp)
+target_include_directories(bench_sensitivity PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+target_link_libraries(bench_sensitivity PRIVATE nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
