@@ -194,6 +194,14 @@ TEST(SensitivityCli, ResumeRunsOnlyWhatIsMissingAndGivesTheUninterruptedIndices)
   for (std::size_t i = 1; i < rows.size(); ++i) numbers.insert(cells_of(rows[i])[0]);
   EXPECT_EQ(numbers.size(), 12u);  // each run once: the cut line is gone, its run redone
 
+  // Interrupted while the header was being written.
+  const auto early = dir / "early";
+  fs::copy(whole, early);
+  write_text(early / "runs.csv", read_text(whole / "runs.csv").substr(0, 20));
+  ASSERT_EQ(run_bcg({"sensitivity", "--resume", early.string()}).exit_code, 0);
+  EXPECT_EQ(read_text(early / "indices.csv"), read_text(whole / "indices.csv"));
+  EXPECT_EQ(lines_of(read_text(early / "runs.csv")).size(), 13u);
+
   // A kept run is read back, not recomputed: mark one, and its value is what the indices see.
   interrupt_after(marked, 5);
   auto kept = lines_of(read_text(marked / "runs.csv"));

@@ -337,7 +337,10 @@ std::map<std::size_t, RunResult> read_finished_runs(const fs::path& path, const 
   const std::string expected = "runs.csv of this study (" + header.substr(0, header.size() - 1) + ")";
   if (text.empty()) return finished;
   if (text.compare(0, header.size(), header) != 0) {
-    if (header.compare(0, text.size(), text) == 0) return finished;  // header cut short
+    if (header.compare(0, text.size(), text) == 0) {  // the header cut short: start afresh
+      write_whole(path, "");
+      return finished;
+    }
     fail_data(path.string() + ":1", "another header", expected);
   }
   const std::size_t values = study.names.size(), features = feature_names().size();
