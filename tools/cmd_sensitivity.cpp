@@ -166,6 +166,7 @@ void run_sensitivity(const SensitivityArgs& args) {
   fs::path dir;
   std::map<std::size_t, RunResult> finished;
   std::string setup;  // study.toml, a NUL, circuit.toml: what every rank needs
+  std::unique_ptr<RunLog> log;
   if (ranks.rank() == 0) {
     try {
       if (!args.resume.empty()) {
@@ -183,6 +184,7 @@ void run_sensitivity(const SensitivityArgs& args) {
         out.commit();
       }
       setup = study_toml(study) + '\0' + (study.custom_circuit ? study.circuit.source_text : std::string());
+      log = std::make_unique<RunLog>(dir / "runs.csv", study);  // before the ranks start waiting for work
     } catch (const Error& e) {
       ranks.agree(e.exit_code());
       throw;
@@ -205,13 +207,11 @@ void run_sensitivity(const SensitivityArgs& args) {
                                             : std::max(1u, cores / static_cast<unsigned>(std::max(1, ranks.local_size())));
   std::vector<RunResult> runs(ranks.rank() == 0 ? design.runs() : 0);
   std::vector<std::size_t> pending;
-  std::unique_ptr<RunLog> log;
   std::unique_ptr<Progress> progress;
   if (ranks.rank() == 0) {
     for (auto& [run, result] : finished) runs[run] = std::move(result);
     for (std::size_t r = 0; r < design.runs(); ++r)
       if (!finished.count(r)) pending.push_back(r);
-    log = std::make_unique<RunLog>(dir / "runs.csv", study);
     progress = std::make_unique<Progress>("sensitivity", design.runs(), finished.size());
   }
   ranks.run(
