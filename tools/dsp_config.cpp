@@ -244,9 +244,9 @@ std::string DspSettings::to_toml(const dsp::PipelineConfig& config) const {
     else if (std::holds_alternative<std::string>(v)) out << toml::value<std::string>(as_text(v));
     else if (k.type == Type::integer) out << static_cast<long long>(as_number(v));
     else {
+      // The shortest text that reads back as the same double (0.7, not 0.69999999999999996).
       char text[40];
-      std::snprintf(text, sizeof text, "%.17g", as_number(v));
-      std::string s = text;
+      std::string s(text, std::to_chars(text, text + sizeof text, as_number(v)).ptr);
       if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
       out << s;
     }
