@@ -2,6 +2,7 @@
 // own file; this one maps errors to one line on stderr and an exit code
 // (1: bad data, 2: wrong usage).
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -42,6 +43,9 @@ void add_registered_commands(CLI::App& root) {
 }  // namespace bcg::tools
 
 int main(int argc, char** argv) {
+  // Past `ulimit -f` a write fails with EFBIG, which the writers report and
+  // the staging folder is removed; the default SIGXFSZ would kill us mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
   bcg::tools::install_interrupt_cleanup();
   for (int i = 0; i < argc; ++i) {
     if (i) bcg::tools::command_line_storage() += ' ';

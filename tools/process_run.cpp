@@ -23,13 +23,20 @@ std::ofstream open_for_writing(const std::filesystem::path& path) {
   return out;
 }
 
+// Closing flushes the last buffered bytes, which can fail too (a full disk):
+// only a file that closed cleanly is complete.
+void close_or_fail(std::ofstream& out, const std::filesystem::path& path, const char* room_for) {
+  out.close();
+  if (!out) fail_data(path.string(), "a write error", std::string("room to write ") + room_for);
+}
+
 void write_template(const std::filesystem::path& path, const dsp::Template& t, bool calibrated) {
   auto out = open_for_writing(path);
   out << (calibrated ? "t_s,acc_m_s2,acc_sd_m_s2,vel_m_s,disp_m\n" : "t_s,acc_raw,acc_sd_raw,vel_raw_s,disp_raw_s2\n");
   for (std::size_t i = 0; i < t.acc.size(); ++i)
     out << full(double(i) * t.dt_s) << ',' << full(t.acc[i]) << ',' << full(t.acc_sd[i]) << ',' << full(t.vel[i]) << ','
         << full(t.disp[i]) << '\n';
-  if (!out) fail_data(path.string(), "a write error", "room to write the template");
+  close_or_fail(out, path, "the template");
 }
 
 void write_beats(const std::filesystem::path& path, const std::vector<dsp::Beat>& beats) {
@@ -38,7 +45,7 @@ void write_beats(const std::filesystem::path& path, const std::vector<dsp::Beat>
   for (const auto& b : beats)
     out << b.index << ',' << full(b.start_s) << ',' << full(b.end_s) << ',' << full(b.length_s) << ','
         << dsp::to_string(b.status) << ',' << full(b.correlation) << ',' << full(b.lag_s) << '\n';
-  if (!out) fail_data(path.string(), "a write error", "room to write the beat table");
+  close_or_fail(out, path, "the beat table");
 }
 
 nlohmann::ordered_json number_or_null(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; }
@@ -125,9 +132,10 @@ void write_process_outputs(const std::filesystem::path& dir, const std::filesyst
   {
     auto json = open_for_writing(dir / "summary.json");
     json << summary.dump(2) << '\n';
+    close_or_fail(json, dir / "summary.json", "the summary");
     auto toml = open_for_writing(dir / "config.toml");
     toml << config_text;
-    if (!json || !toml) fail_data(dir.string(), "a write error", "room to write the summary");
+    close_or_fail(toml, dir / "config.toml", "the config");
   }
 }
 

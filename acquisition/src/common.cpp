@@ -1,8 +1,12 @@
 // What the readers share: loading, locations, time columns, channel names.
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <system_error>
@@ -13,6 +17,55 @@ namespace bcg::acquisition::detail {
 
 std::string where(const std::filesystem::path& path, std::size_t line) {
   return line ? path.string() + ":" + std::to_string(line) : path.string();
+}
+
+std::uint64_t memory_budget() {
+  std::uint64_t budget = std::numeric_limits<std::uint64_t>::max();
+  const auto page = std::uint64_t(::sysconf(_SC_PAGESIZE));
+  // MemAvailable counts the page cache the kernel would give back; without
+  // /proc, fall back to the free pages.
+  std::ifstream meminfo("/proc/meminfo");
+  bool found = false;
+  for (std::string key; meminfo >> key;) {
+    std::uint64_t kib = 0;
+    meminfo >> kib;
+    if (key == "MemAvailable:") {
+      budget = kib * 1024;
+      found = true;
+      break;
+    }
+    meminfo.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  if (!found) {
+    const long pages = ::sysconf(_SC_AVPHYS_PAGES);
+    if (pages > 0) budget = std::uint64_t(pages) * page;
+  }
+  // A container's memory limit (cgroup v2, then v1): past it the kernel kills.
+  for (const auto& [max_file, used_file] : {std::pair{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"},
+                                            std::pair{"/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                                                      "/sys/fs/cgroup/memory/memory.usage_in_bytes"}}) {
+    std::uint64_t max = 0, used = 0;
+    if ((std::ifstream(max_file) >> max) && (std::ifstream(used_file) >> used)) {
+      budget = std::min<std::uint64_t>(budget, max > used ? max - used : 0);
+      break;
+    }
+  }
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    std::uint64_t used_pages = 0;
+    std::ifstream("/proc/self/statm") >> used_pages;
+    const std::uint64_t used = used_pages * page;
+    budget = std::min<std::uint64_t>(budget, limit.rlim_cur > used ? limit.rlim_cur - used : 0);
+  }
+  return budget;
+}
+
+void require_memory(std::uint64_t bytes, const std::string& where, const std::string& what) {
+  const std::uint64_t budget = memory_budget();
+  if (bytes <= budget) return;
+  const auto megabytes = [](std::uint64_t b) { return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB"; };
+  fail_data(where, what + " needs " + megabytes(bytes) + " of memory, and this process can have " + megabytes(budget),
+            "a recording that fits in memory (split it into shorter files, or raise ulimit -v)");
 }
 
 std::string load_file(const std::filesystem::path& path) {
@@ -28,16 +81,21 @@ std::string load_file(const std::filesystem::path& path) {
   in.seekg(0, std::ios::end);
   const auto size = in.tellg();
   if (size > 0) {
+    require_memory(std::uint64_t(size), path.string(), "reading its " + std::to_string(size) + " bytes");
     bytes.resize(std::size_t(size));
     in.seekg(0);
     in.read(bytes.data(), size);
     bytes.resize(std::size_t(in.gcount()));  // the file may have shrunk meanwhile
   } else {
-    // Not seekable (a pipe): read to the end.
+    // Not seekable (a pipe): read to the end, checking the memory as it grows.
     in.clear();
-    std::ostringstream all;
-    all << in.rdbuf();
-    bytes = all.str();
+    constexpr std::size_t chunk = std::size_t(1) << 24;
+    for (std::size_t got = 0; in; bytes.resize(got)) {
+      require_memory(got + chunk, path.string(), "reading more than " + std::to_string(got) + " bytes from a pipe");
+      bytes.resize(got + chunk);
+      in.read(bytes.data() + got, std::streamsize(chunk));
+      got += std::size_t(in.gcount());
+    }
   }
   if (bytes.empty()) fail_data(path.string(), "an empty file", "a recording");
   return bytes;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -233,8 +234,12 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     trailing_delimiter = true;
   }
   const std::size_t column_count = fields.size();
+  if (column_count > max_channels)
+    fail_data(where(path, header_line), (headerless ? "a first row of " : "a header of ") + std::to_string(column_count) + " columns",
+              "at most " + std::to_string(max_channels) + " columns (channels)");
 
   std::vector<std::string> names(column_count);
+  std::map<std::string_view, std::size_t> column_named;  // name -> 1-based column, for duplicates
   for (std::size_t c = 0; c < column_count; ++c) {
     if (headerless) {
       names[c] = c < options.channel_names.size() ? options.channel_names[c] : "ch" + std::to_string(c + 1);
@@ -244,12 +249,11 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     if (names[c].empty())
       fail_data(where(path, header_line), "an empty name for column " + std::to_string(c + 1),
                 "a name for every column of the header row");
-    for (std::size_t other = 0; other < c; ++other)
-      if (names[other] == names[c])
-        fail_data(where(path, header_line),
-                  "two columns named '" + names[c] + "' (columns " + std::to_string(other + 1) + " and " +
-                      std::to_string(c + 1) + ")",
-                  "unique column names");
+    if (const auto [earlier, unique] = column_named.emplace(names[c], c + 1); !unique)
+      fail_data(where(path, header_line),
+                "two columns named '" + names[c] + "' (columns " + std::to_string(earlier->second) + " and " +
+                    std::to_string(c + 1) + ")",
+                "unique column names");
   }
   if (headerless && !options.channel_names.empty() && options.channel_names.size() != column_count)
     fail_usage("--channels", std::to_string(options.channel_names.size()) + " names",
@@ -276,7 +280,10 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
   if (!probe_rows.empty()) {
     const double rows_estimate =
         double(bytes.size() - std::min(bytes.size(), lines.offset())) / (double(probe_bytes) / double(probe_rows.size()));
-    for (auto& column : columns) column.reserve(std::size_t(rows_estimate * 1.05) + 16);
+    const std::size_t reserve_rows = std::size_t(rows_estimate * 1.05) + 16;
+    require_memory(std::uint64_t(reserve_rows) * column_count * sizeof(double), where(path),
+                   "about " + std::to_string(reserve_rows) + " rows of " + std::to_string(column_count) + " columns");
+    for (auto& column : columns) column.reserve(reserve_rows);
   }
   std::size_t first_data_line = 0;
   std::vector<std::size_t> row_lines;  // filled only once rows stop being consecutive lines

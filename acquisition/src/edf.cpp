@@ -207,6 +207,11 @@ Recording read_edf(const std::filesystem::path& path, const ReadOptions& options
                   std::to_string(double(h.datarecord_duration) * edf_time_unit_s) + " s",
               "a positive duration (the rate is samples per record / record duration)");
   const double record_s = double(h.datarecord_duration) * edf_time_unit_s;
+  // edflib checked the header's record count against the file's size; the
+  // samples of every signal, as doubles, must also fit in memory.
+  std::uint64_t total_samples = 0;
+  for (int s = 0; s < h.edfsignals; ++s) total_samples += std::uint64_t(std::max(0LL, h.signalparam[s].smp_in_file));
+  require_memory(total_samples * sizeof(double), path.string(), "holding its " + std::to_string(total_samples) + " samples");
 
   std::set<std::string> labels;
   for (int s = 0; s < h.edfsignals; ++s) {

@@ -208,6 +208,9 @@ class LabChartReader {
                                                : header_.titles.size();
     if (count == 0)
       fail_data(where(path_, number), "a row with no values", "a time and one value per channel");
+    if (count > max_channels)
+      fail_data(where(path_, header_.titles.empty() ? number : header_.titles_line),
+                std::to_string(count) + " channels", "at most " + std::to_string(max_channels) + " channels");
     if (!channels_.empty() && count != channels_.size())
       fail_data(where(path_, header_.titles_line ? header_.titles_line : number),
                 std::to_string(count) + " channels in block " + std::to_string(blocks_ + 1),
@@ -230,7 +233,10 @@ class LabChartReader {
     if (channels_.empty()) {
       channels_.resize(count);
       const double rows = double(bytes_left) / double(first_row.size() + 1);
-      for (auto& c : channels_) c.samples.reserve(std::size_t(rows * 1.05) + 16);
+      const std::size_t reserve_rows = std::size_t(rows * 1.05) + 16;
+      require_memory(std::uint64_t(reserve_rows) * count * sizeof(double), where(path_),
+                     "about " + std::to_string(reserve_rows) + " rows of " + std::to_string(count) + " channels");
+      for (auto& c : channels_) c.samples.reserve(reserve_rows);
     } else {
       for (auto& c : channels_) c.block_starts.push_back(c.samples.size());
     }

@@ -1,6 +1,7 @@
 // The readers behind acquisition::read, and what they share. Internal.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -29,8 +30,22 @@ void apply_sidecar(Recording& recording, const std::filesystem::path& path, cons
 /// True when the first bytes of a text file are a LabChart text export's header.
 bool looks_like_labchart_text(std::string_view head);
 
-/// The whole file as bytes. Throws for a missing, unreadable or empty file, or a directory.
+/// The whole file as bytes. Throws for a missing, unreadable or empty file, a
+/// directory, or a file larger than the memory this process may use.
 std::string load_file(const std::filesystem::path& path);
+
+/// The most channels a recording may have: libsndfile's own limit. A header
+/// of more columns is refused before anything is set up for them.
+inline constexpr std::size_t max_channels = 1024;
+
+/// The bytes this process may still allocate: the machine's available memory,
+/// or what its address-space limit (ulimit -v) leaves, whichever is less.
+std::uint64_t memory_budget();
+
+/// Refuses, before anything is allocated, a read that needs `bytes` of memory
+/// (`what` says for what) when that is more than memory_budget(): a clear
+/// error instead of an out-of-memory kill.
+void require_memory(std::uint64_t bytes, const std::string& where, const std::string& what);
 
 /// "file:line" (line 1-based; 0 leaves it out).
 std::string where(const std::filesystem::path& path, std::size_t line = 0);

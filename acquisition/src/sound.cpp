@@ -273,6 +273,8 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
   const std::uint64_t frames_file_can_hold = file_size / (channels * std::max(1u, sample_bytes));
   const std::uint64_t reserve_frames = std::min(claimed_frames, frames_file_can_hold);
 
+  require_memory(reserve_frames * channels * sizeof(double), path.string(),
+                 "holding " + frames_text(reserve_frames) + " of " + std::to_string(channels) + " channels");
   Recording recording;
   recording.format = format_label(info.format);
   recording.channels.resize(channels);
@@ -295,6 +297,11 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
     const sf_count_t got = sf_readf_double(file.get(), interleaved.data(), sf_count_t(chunk_frames));
     if (got <= 0) break;
     const auto n = std::size_t(got);
+    // A compressed file may decode to far more than its size: check each
+    // growth of the sample vectors (they double) against the memory left.
+    if (frames_read + n > recording.channels.front().samples.capacity())
+      require_memory(2 * (frames_read + n) * channels * sizeof(double), path.string() + " (after frame " + std::to_string(frames_read) + ")",
+                     "decoding more than " + frames_text(frames_read) + " of " + std::to_string(channels) + " channels");
     for (std::size_t c = 0; c < channels; ++c) {
       auto& samples = recording.channels[c].samples;
       samples.resize(frames_read + n);
