@@ -1,0 +1,220 @@
+#include "entry_points.hpp"
+
+#include <sndfile.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "bcg/acquisition.hpp"
+#include "bcg/compare/sources.hpp"
+#include "bcg/error.hpp"
+#include "bcg/model/circuit.hpp"
+#include "commands.hpp"
+#include "dsp_config.hpp"
+#include "model_options.hpp"
+
+namespace bcg::fuzz {
+namespace {
+namespace fs = std::filesystem;
+
+// The readers take paths, so each input is written to a file first: in a
+// folder of this process's own on tmpfs (no disk traffic), removed at exit.
+const fs::path& scratch_dir() {
+  static const fs::path dir = [] {
+    const fs::path base = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
+    fs::path made = base / ("bcg-fuzz-" + std::to_string(::getpid()));
+    fs::create_directories(made);
+    std::atexit([] {
+      std::error_code ec;
+      fs::remove_all(scratch_dir(), ec);
+    });
+    return made;
+  }();
+  return dir;
+}
+
+fs::path write_input(const std::string& name, std::string_view bytes) {
+  const fs::path path = scratch_dir() / name;
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), std::streamsize(bytes.size()));
+  out.close();
+  if (!out) throw std::runtime_error("cannot write the fuzz input " + path.string());
+  return path;
+}
+
+// A small valid two-channel WAV, for the inputs that name or describe the
+// channels of a recording (--channels, the JSON sidecar).
+fs::path two_channel_wav(const std::string& name) {
+  const fs::path path = scratch_dir() / name;
+  SF_INFO info{};
+  info.samplerate = 1000;
+  info.channels = 2;
+  info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
+  SNDFILE* file = sf_open(path.c_str(), SFM_WRITE, &info);
+  if (!file) throw std::runtime_error("cannot write " + path.string() + ": " + sf_strerror(nullptr));
+  std::array<short, 2 * 64> frames{};
+  for (std::size_t i = 0; i < frames.size(); ++i) frames[i] = short((i * 37) % 2000 - 1000);
+  sf_writef_short(file, frames.data(), sf_count_t(frames.size() / 2));
+  sf_close(file);
+  return path;
+}
+
+template <typename Parse>
+Outcome refused_on_error(Parse&& parse) {
+  try {
+    parse();
+    return Outcome::accepted;
+  } catch (const bcg::Error&) {
+    return Outcome::refused;
+  }
+}
+
+std::vector<std::string> lines_of(std::string_view bytes) {
+  std::vector<std::string> lines;
+  std::istringstream in{std::string(bytes)};
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// A recording is read twice: as the file says, and with the options that let
+// a reader go further (a rate for files without one, irregular times resampled).
+Outcome read_recording(std::string_view bytes, const std::string& format, const std::string& file_name) {
+  const fs::path path = write_input(file_name, bytes);
+  acquisition::ReadOptions as_given;
+  as_given.format = format;
+  acquisition::ReadOptions helped = as_given;
+  helped.fs_hz = 1000.0;
+  helped.resample_irregular = true;
+  helped.time_unit = "ms";
+  const Outcome first = refused_on_error([&] { (void)acquisition::read(path, as_given); });
+  const Outcome second = refused_on_error([&] { (void)acquisition::read(path, helped); });
+  return first == Outcome::accepted || second == Outcome::accepted ? Outcome::accepted : Outcome::refused;
+}
+
+Outcome csv(std::string_view bytes) { return read_recording(bytes, "csv", "input.csv"); }
+Outcome labchart_text(std::string_view bytes) { return read_recording(bytes, "labchart-text", "input.txt"); }
+Outcome mat(std::string_view bytes) { return read_recording(bytes, "mat", "input.mat"); }
+Outcome sound(std::string_view bytes) { return read_recording(bytes, "sound", "input.wav"); }
+Outcome edf(std::string_view bytes) { return read_recording(bytes, "edf", "input.edf"); }
+
+// FILE.json beside a recording.
+Outcome sidecar(std::string_view bytes) {
+  static const fs::path recording = two_channel_wav("sidecar.wav");
+  write_input("sidecar.wav.json", bytes);
+  return refused_on_error([&] { (void)acquisition::read(recording); });
+}
+
+// --channels NAMES, applied to a recording whose channels have no names.
+Outcome channels(std::string_view bytes) {
+  static const fs::path recording = two_channel_wav("unnamed.wav");
+  return refused_on_error([&] {
+    tools::RecordingOptions options;
+    options.channels = std::string(bytes);
+    (void)acquisition::read(recording, options.read_options());
+  });
+}
+
+// --config FILE: the [dsp] table; the config actually used is written back.
+Outcome dsp_config(std::string_view bytes) {
+  const fs::path path = write_input("config.toml", bytes);
+  return refused_on_error([&] {
+    dsp::PipelineConfig config;
+    tools::DspSettings settings;
+    settings.load_file(path, config);
+    (void)settings.to_toml(config);
+  });
+}
+
+// --set dsp.KEY=VALUE, one per line, in order.
+Outcome dsp_set(std::string_view bytes) {
+  return refused_on_error([&] {
+    dsp::PipelineConfig config;
+    tools::DspSettings settings;
+    for (const auto& assignment : lines_of(bytes)) settings.apply_set(assignment, config);
+    (void)settings.to_toml(config);
+  });
+}
+
+// The model's --set NAME=VALUE and --preset KIND:PCT, one per line, then the
+// physical checks every run makes.
+Outcome model_set(std::string_view bytes) {
+  return refused_on_error([&] {
+    const auto& circuit = model::default_circuit();
+    model::Parameters parameters = circuit.parameters;
+    for (const auto& line : lines_of(bytes)) {
+      constexpr std::string_view preset = "--preset ";
+      if (line.starts_with(preset)) model::apply_preset(parameters, std::string_view(line).substr(preset.size()));
+      else parameters.set_from_text(line);
+    }
+    circuit.validate(parameters);
+  });
+}
+
+// --circuit FILE: a netlist, checked against its own default parameters.
+Outcome circuit(std::string_view bytes) {
+  return refused_on_error([&] {
+    const auto parsed = model::parse_circuit(bytes, "fuzz.toml");
+    parsed.validate(parsed.parameters);
+  });
+}
+
+// --parameters FILE: a parameters.toml of an earlier run.
+Outcome parameters_toml(std::string_view bytes) {
+  const fs::path path = write_input("parameters.toml", bytes);
+  return refused_on_error([&] {
+    tools::ModelOptions options;
+    options.parameters_file = path.string();
+    (void)options.parameters(model::default_circuit());
+  });
+}
+
+// What `bcg compare` reads: a template.csv and a simulate folder's simulation.csv.
+Outcome compare_csv(std::string_view bytes) {
+  const fs::path path = write_input("compare.csv", bytes);
+  const Outcome as_template = refused_on_error([&] { (void)compare::read_template_csv(path, 78.0); });
+  const Outcome as_simulation = refused_on_error([&] { (void)compare::read_simulation_csv(path, dsp::BandpassConfig{}); });
+  return as_template == Outcome::accepted || as_simulation == Outcome::accepted ? Outcome::accepted
+                                                                                 : Outcome::refused;
+}
+
+// dsp.ref with ref_kind = peaks: a file of reference peak times.
+Outcome peak_times(std::string_view bytes) {
+  const fs::path path = write_input("peaks.txt", bytes);
+  return refused_on_error([&] { (void)tools::read_peak_times(path); });
+}
+
+constexpr EntryPoint all[] = {
+    {"csv", csv},
+    {"labchart_text", labchart_text},
+    {"mat", mat},
+    {"sound", sound},
+    {"edf", edf},
+    {"sidecar", sidecar},
+    {"channels", channels},
+    {"dsp_config", dsp_config},
+    {"dsp_set", dsp_set},
+    {"model_set", model_set},
+    {"circuit", circuit},
+    {"parameters_toml", parameters_toml},
+    {"compare_csv", compare_csv},
+    {"peak_times", peak_times},
+};
+
+}  // namespace
+
+std::span<const EntryPoint> entry_points() { return all; }
+
+Outcome run(std::string_view parser, std::string_view bytes) {
+  for (const auto& entry : all)
+    if (entry.name == parser) return entry.run(bytes);
+  throw std::invalid_argument("no fuzz entry point called " + std::string(parser));
+}
+
+}  // namespace bcg::fuzz

@@ -1,0 +1,4 @@
+// libFuzzer harness: the sidecar parser (see entry_points.cpp for what it is fed).
+#include "entry_points.hpp"
+
+BCG_FUZZ_HARNESS("sidecar")

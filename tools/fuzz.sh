@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses (the fuzz preset: clang, ASan + UBSan, in
+# build-fuzz/) and runs each parser's harness from its seeds, two at a time.
+#   tools/fuzz.sh                  every harness for 30 s
+#   tools/fuzz.sh 3600             every harness for an hour
+#   tools/fuzz.sh 600 csv mat      only these, 10 minutes each
+# A finding (crash, sanitizer report, leak, out-of-memory, timeout) stops its
+# harness and is saved as build-fuzz/findings/<parser>/<kind>-<hash>; fix the
+# parser and add the input to tests/fuzz/regressions/<parser>/, which the
+# ordinary test test_fuzz_regressions replays. Inputs that reach new code are
+# kept in build-fuzz/corpus/<parser>/ for the next run (not committed).
+# Exits 1 when any harness found something.
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+
+seconds=${1:-30}
+shift || true
+case "$seconds" in
+  ''|*[!0-9]*) echo "usage: tools/fuzz.sh [SECONDS [PARSER...]]" >&2; exit 2 ;;
+esac
+
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$(nproc 2>/dev/null || echo 2)"
+
+if [ $# -gt 0 ]; then
+  parsers=("$@")
+else
+  parsers=()
+  for harness in tests/fuzz/fuzz_*.cpp; do
+    name=$(basename "$harness" .cpp)
+    parsers+=("${name#fuzz_}")
+  done
+fi
+
+out=build-fuzz
+mkdir -p "$out/logs"
+run_one() {
+  local parser=$1 seconds=$2 out=$3
+  local dict=()
+  [ -f "tests/fuzz/$parser.dict" ] && dict=("-dict=tests/fuzz/$parser.dict")
+  mkdir -p "$out/corpus/$parser" "$out/findings/$parser"
+  # The first corpus folder receives new inputs; the committed seeds stay as they are.
+  if UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ASAN_OPTIONS=detect_leaks=1 \
+      "$out/bin/fuzz_$parser" "$out/corpus/$parser" "tests/fuzz/corpus/$parser" "${dict[@]}" \
+      -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 -malloc_limit_mb=512 -print_final_stats=1 \
+      -artifact_prefix="$out/findings/$parser/" >"$out/logs/$parser.log" 2>&1; then
+    echo "$parser ok"
+  else
+    echo "$parser FOUND SOMETHING (see $out/logs/$parser.log and $out/findings/$parser/)"
+    return 1
+  fi
+}
+export -f run_one
+
+status=0
+printf '%s\n' "${parsers[@]}" | xargs -P 2 -I{} bash -c 'run_one "$@"' _ {} "$seconds" "$out" || status=1
+
+printf '\n%-16s %12s %10s\n' parser executions exec/s
+for parser in "${parsers[@]}"; do
+  log="$out/logs/$parser.log"
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n 1)
+  printf '%-16s %12s %10s\n' "$parser" "${runs:--}" "${rate:--}"
+done
+if [ $status -ne 0 ]; then
+  echo "fuzz: findings above; each log ends with the input and the report" >&2
+  for parser in "${parsers[@]}"; do
+    if ls "$out/findings/$parser"/* >/dev/null 2>&1; then
+      echo "--- $parser: $(ls "$out/findings/$parser")" >&2
+      grep -m 5 -E "ERROR|SUMMARY|runtime error|Direct leak|out-of-memory|timeout" "$out/logs/$parser.log" >&2 || true
+    fi
+  done
+fi
+exit $status
