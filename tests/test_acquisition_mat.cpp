@@ -733,6 +733,28 @@ TEST(MatScipyFixtures, PlainV4FromSavemat) {
   }
 }
 
+// A v4 file has no file header: each matrix's five int32 size its name and
+// values, and libmatio allocates from them. One that claims more than the
+// file holds is refused from the claim (the fuzzer's 23-byte file asked for
+// a 1 GB name).
+TEST(MatBadInput, V4HeaderClaimingMoreThanTheFileIsRefused) {
+  ScratchDir dir;
+  const std::string v4 = file_bytes(fs::path(BCG_FIXTURE_DIR) / "mat" / "plain_v4_scipy.mat");
+  std::string huge_name = v4;
+  const std::uint32_t name_bytes = 0x44488900;
+  std::memcpy(huge_name.data() + 16, &name_bytes, 4);
+  bcg::test::write_text(dir / "name.mat", huge_name);
+  const Error name = read_error(dir / "name.mat");
+  EXPECT_EQ(name.kind(), ErrorKind::bad_data);
+  EXPECT_NE(name.where().find("byte offset 0"), std::string::npos) << name.what();
+  EXPECT_NE(name.found().find("1145604352-byte name"), std::string::npos) << name.what();
+
+  std::string cut = v4.substr(0, v4.size() - 8);
+  bcg::test::write_text(dir / "cut.mat", cut);
+  const Error short_file = read_error(dir / "cut.mat");
+  EXPECT_NE(short_file.expected().find("cut short"), std::string::npos) << short_file.what();
+}
+
 // ---- the real recordings -------------------------------------------------------------
 
 double sum_of(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }

@@ -13,6 +13,7 @@
 //   com               K x 5: channel (-1 all), block, position [ticks],
 //                     type, 1-based row of comtext
 #include <matio.h>
+#include <zlib.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,6 +21,7 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -186,6 +188,129 @@ struct Layout {
   std::vector<Element> elements;  // v5 only
 };
 
+// The v4 layout has no file header: each matrix is five int32 (type MOPT,
+// rows, columns, imaginary flag, name length) in the writer's byte order,
+// the name, then rows x columns values (twice when complex). libmatio sizes
+// its allocations from these fields, so each matrix must fit in the file
+// before libmatio reads it (a 23-byte file once claimed a 1 GB name).
+void check_v4_layout(std::ifstream& in, const fs::path& path, std::uint64_t file_bytes) {
+  const auto decode = [](std::uint32_t type) -> std::optional<std::uint64_t> {
+    // M (0-4) O (0) P (0 double ... 5 uint8) T (0 full, 1 text, 2 sparse)
+    if (type >= 5000 || type / 100 % 10 != 0 || type / 10 % 10 > 5 || type % 10 > 2) return std::nullopt;
+    static constexpr std::uint64_t value_bytes[] = {8, 4, 4, 2, 2, 1};
+    return value_bytes[type / 10 % 10];
+  };
+  std::uint64_t offset = 0;
+  for (std::size_t matrix = 1; offset < file_bytes; ++matrix) {
+    const std::string at = path.string() + " at byte offset " + std::to_string(offset);
+    const std::string which = "matrix #" + std::to_string(matrix);
+    if (file_bytes - offset < 20)
+      fail_data(at, "the end of the file inside the 20-byte header of " + which,
+                "a complete MAT v4 file (is it cut short?)");
+    std::array<unsigned char, 20> header{};
+    in.clear();
+    in.seekg(std::streamoff(offset));
+    in.read(reinterpret_cast<char*>(header.data()), header.size());
+    if (in.gcount() != std::streamsize(header.size()))
+      fail_data(at, "a header of " + which + " that cannot be read", "a readable MAT file");
+    bool swap = false;
+    auto value_bytes = decode(load_u32(header.data(), false));
+    if (!value_bytes) {
+      swap = true;
+      value_bytes = decode(load_u32(header.data(), true));
+    }
+    if (!value_bytes && matrix == 1)
+      fail_data(at, "a file that is not a MAT file (neither a v5/v7.3 header nor a v4 matrix type)",
+                "a MAT file (v4, v5, v7 or v7.3) as MATLAB, scipy or LabChart write it");
+    if (!value_bytes)
+      fail_data(at, which + " without a valid v4 matrix type (MOPT)", "a well-formed MAT v4 file: this one is damaged");
+    const std::uint64_t rows = load_u32(header.data() + 4, swap), columns = load_u32(header.data() + 8, swap);
+    const bool complex = load_u32(header.data() + 12, swap) != 0;
+    const std::uint64_t name_bytes = load_u32(header.data() + 16, swap);
+    const std::uint64_t left = file_bytes - offset - 20;
+    // rows x columns x 16 can pass 2^64: compare by division.
+    const std::uint64_t per_row = columns * *value_bytes * (complex ? 2 : 1);
+    const bool data_fits = rows == 0 || per_row == 0 || (rows <= left / per_row && name_bytes <= left - rows * per_row);
+    if (name_bytes > left || !data_fits)
+      fail_data(at, which + " declaring a " + std::to_string(name_bytes) + "-byte name and " + std::to_string(rows) + "x" +
+                        std::to_string(columns) + (complex ? " complex" : "") + " values where the file has " +
+                        std::to_string(left) + " bytes left",
+                "a size the file can hold: the matrix header is damaged, or the file is cut short");
+    offset += 20 + name_bytes + rows * per_row;
+  }
+}
+
+// deflate cannot expand more than about 1032:1 (zlib technical details).
+constexpr std::uint64_t max_inflation = 1032;
+
+// The first bytes of a v5 variable's content: read as they are, or inflated
+// (a compressed variable holds one whole miMATRIX element, tag included).
+std::string element_head(std::ifstream& in, const Element& e, std::size_t wanted) {
+  std::string stored(std::size_t(std::min<std::uint64_t>(e.bytes, e.compressed ? 64 * 1024 : wanted)), '\0');
+  in.clear();
+  in.seekg(std::streamoff(e.offset + 8));
+  in.read(stored.data(), std::streamsize(stored.size()));
+  stored.resize(std::size_t(in.gcount()));
+  if (!e.compressed) return stored;
+  std::string head(wanted, '\0');
+  z_stream z{};
+  if (inflateInit(&z) != Z_OK) return {};
+  z.next_in = reinterpret_cast<Bytef*>(stored.data());
+  z.avail_in = uInt(stored.size());
+  z.next_out = reinterpret_cast<Bytef*>(head.data());
+  z.avail_out = uInt(head.size());
+  inflate(&z, Z_SYNC_FLUSH);  // as much as there is: a damaged stream gives less
+  head.resize(head.size() - z.avail_out);
+  inflateEnd(&z);
+  return head;
+}
+
+// libmatio allocates a variable's name from the length its header gives,
+// before anything else can be checked (a 328-byte file once asked for a
+// 3.7 GB name). The sub-elements of a miMATRIX (array flags, dimensions,
+// name; each a tag of type and byte count, or a "small" tag of both in one
+// word) must fit in the variable's own bytes.
+void check_matrix_header(const std::string& head, std::uint64_t matrix_bytes, bool swap, const fs::path& path,
+                         const Element& e, std::size_t number) {
+  std::uint64_t pos = 0;
+  const char* const parts[] = {"array flags", "dimensions", "name"};
+  for (const char* part : parts) {
+    if (pos + 8 > head.size()) return;  // libmatio will find the end itself
+    const auto* tag = reinterpret_cast<const unsigned char*>(head.data() + pos);
+    const std::uint32_t first = load_u32(tag, swap);
+    std::uint64_t bytes = 0, used = 0;
+    if (first >> 16) {
+      bytes = first >> 16;  // small element: the data sits in the tag's second word
+      used = 8;
+    } else {
+      bytes = load_u32(tag + 4, swap);
+      used = 8 + (bytes + 7) / 8 * 8;
+    }
+    if (bytes > matrix_bytes - std::min(matrix_bytes, pos + 8))
+      fail_data(path.string() + " at byte offset " + std::to_string(e.offset),
+                "variable #" + std::to_string(number) + " whose " + part + " claim " + std::to_string(bytes) +
+                    " bytes of a variable of " + std::to_string(matrix_bytes) + (e.compressed ? " (inflated)" : ""),
+                "a size the variable can hold: the file is damaged");
+    pos += used;
+  }
+}
+
+void check_v5_headers(std::ifstream& in, const Layout& layout, bool swap, const fs::path& path) {
+  for (std::size_t i = 0; i < layout.elements.size(); ++i) {
+    const Element& e = layout.elements[i];
+    const std::string head = element_head(in, e, 4096);
+    if (!e.compressed) {
+      check_matrix_header(head, e.bytes, swap, path, e, i + 1);
+      continue;
+    }
+    if (head.size() < 8) continue;  // not inflatable: libmatio says why
+    const auto* tag = reinterpret_cast<const unsigned char*>(head.data());
+    if (load_u32(tag, swap) != 14) continue;
+    const std::uint64_t matrix_bytes = std::min<std::uint64_t>(load_u32(tag + 4, swap), e.bytes * max_inflation);
+    check_matrix_header(head.substr(8), matrix_bytes, swap, path, e, i + 1);
+  }
+}
+
 Layout inspect_layout(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail_data(path.string(), "a file that cannot be opened for reading", "a readable MAT file");
@@ -206,7 +331,8 @@ Layout inspect_layout(const fs::path& path) {
     if (says_matlab)
       fail_data(path.string() + " at byte offset " + std::to_string(got),
                 "the end of the file inside its 128-byte header", "a complete MAT file (is it cut short?)");
-    layout.version = MatVersion::v4;  // v4 has no header: let libmatio judge
+    layout.version = MatVersion::v4;  // v4 has no file header
+    check_v4_layout(in, path, layout.file_bytes);
     return layout;
   }
   // Bytes 126-127 read "IM" in the writer's byte order; 124-125 the version.
@@ -215,6 +341,7 @@ Layout inspect_layout(const fs::path& path) {
   else if (header[126] == 'M' && header[127] == 'I') swap = true;
   else {
     layout.version = MatVersion::v4;
+    check_v4_layout(in, path, layout.file_bytes);
     return layout;
   }
   const unsigned version = swap ? (unsigned(header[124]) << 8 | header[125])
@@ -225,6 +352,7 @@ Layout inspect_layout(const fs::path& path) {
   }
   if (version != 0x0100) {
     layout.version = MatVersion::v4;
+    check_v4_layout(in, path, layout.file_bytes);
     return layout;
   }
   layout.version = MatVersion::v5;
@@ -259,11 +387,9 @@ Layout inspect_layout(const fs::path& path) {
     offset += 8 + bytes;
     if (type == 14) offset = (offset + 7) / 8 * 8;
   }
+  check_v5_headers(in, layout, swap, path);
   return layout;
 }
-
-// deflate cannot expand more than about 1032:1 (zlib technical details).
-constexpr std::uint64_t max_inflation = 1032;
 
 // Refuses a variable (or a cell inside it) claiming more elements than its
 // bytes in the file could hold: libmatio would allocate them first.
@@ -495,6 +621,11 @@ class MatReader {
 
   // The variable with its data; a damaged one is refused with libmatio's reason.
   MatVar read(const std::string& name) const {
+    // libmatio allocates the whole variable (up to 8 bytes an element), and
+    // the samples are then copied out as doubles.
+    if (const matvar_t* declared = info(name))
+      require_memory(element_count(*declared).value_or(0) * std::uint64_t(16), var_where(path_, name),
+                     "reading its " + describe(*declared));
     last_matio_message.clear();
     MatVar var(Mat_VarRead(file_.get(), name.c_str()));
     if (!var) fail_data(var_where(path_, name), "a variable whose data cannot be read" + matio_says(),
@@ -1010,6 +1141,9 @@ void ensure_hdf5_survives(const fs::path& path, const ReadOptions& options) {
   const pid_t child = fork();
   if (child < 0) return;  // no child to spare: read it directly
   if (child == 0) {
+    // A crash here is the answer, not a bug to report: die by the signal
+    // itself, past any handler a sanitizer or debugger installed.
+    for (const int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, SIG_DFL);
     try {
       (void)read_mat_here(path, options);
     } catch (...) {
