@@ -55,7 +55,8 @@ run_one() {
 export -f run_one
 
 status=0
-printf '%s\n' "${parsers[@]}" | xargs -P 2 -I{} bash -c 'run_one "$@"' _ {} "$seconds" "$out" || status=1
+printf '%s\n' "${parsers[@]}" | xargs -P 2 -I{} bash -c 'run_one "$@"' _ {} "$seconds" "$out" \
+  | tee "$out/logs/results.txt" || status=1
 
 printf '\n%-16s %12s %10s\n' parser executions exec/s
 for parser in "${parsers[@]}"; do
@@ -73,4 +74,6 @@ if [ $status -ne 0 ]; then
     fi
   done
 fi
+clean=$(grep -c ' ok$' "$out/logs/results.txt" || true)
+echo "fuzz: $clean passed, $((${#parsers[@]} - clean)) failed"
 exit $status
