@@ -156,7 +156,14 @@ TEST(SensitivityCli, TwoMpiRanksGiveTheSingleProcessIndices) {
   ScratchDir dir;
   const auto single = run_bcg(with(small_sobol, {"--threads", "1", "--out", (dir / "single").string()}));
   ASSERT_EQ(single.exit_code, 0) << single.err;
-  std::vector<std::string> args{*mpirun, "--oversubscribe", "--allow-run-as-root", "-np", "2", BCG_EXECUTABLE};
+  // Under the sanitizers, the ranks suppress OpenMPI's own allocations kept to
+  // exit; the full unwinder is what lets a suppression see libmpi in the stack
+  // (its components are unloaded by then). Without the sanitizers these are inert.
+  const std::string suppressions = std::string(BCG_SOURCE_DIR) + "/tests/lsan-openmpi.supp";
+  std::vector<std::string> args{*mpirun, "--oversubscribe", "--allow-run-as-root",
+                                "-x", "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0",
+                                "-x", "LSAN_OPTIONS=suppressions=" + suppressions,
+                                "-np", "2", BCG_EXECUTABLE};
   args = with(args, with(std::vector<std::string>(small_sobol.begin(), small_sobol.end()),
                          {"--threads", "1", "--out", (dir / "ranks").string()}));
   const int code = run_program(args, dir / "mpirun.log");

@@ -170,9 +170,10 @@ void work(unsigned threads, const Ranks::Evaluate& evaluate) {
     MPI_Send(out.bytes.data(), static_cast<int>(out.bytes.size()), MPI_BYTE, 0, results_tag, MPI_COMM_WORLD);
     int from = 0;
     const std::vector<char> bytes = receive_bytes(0, work_tag, from);
+    // An empty batch is the stop message (and memcpy may not take its null data).
+    if (bytes.size() < sizeof(std::uint64_t)) return;
     std::vector<std::uint64_t> batch(bytes.size() / sizeof(std::uint64_t));
     std::memcpy(batch.data(), bytes.data(), batch.size() * sizeof(std::uint64_t));
-    if (batch.empty()) return;
     std::vector<RunResult> results(batch.size());
     parallel_for(batch.size(), threads, [&](std::size_t k) { results[k] = evaluate(batch[k]); });
     out = Packer();
