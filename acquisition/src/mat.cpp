@@ -273,9 +273,14 @@ std::string element_head(std::ifstream& in, const Element& e, std::size_t wanted
 void check_matrix_header(const std::string& head, std::uint64_t matrix_bytes, bool swap, const fs::path& path,
                          const Element& e, std::size_t number) {
   std::uint64_t pos = 0;
-  const char* const parts[] = {"array flags", "dimensions", "name"};
-  for (const char* part : parts) {
-    if (pos + 8 > head.size()) return;  // libmatio will find the end itself
+  // Char, sparse and numeric arrays go on with their data (real, imaginary;
+  // sparse: row and column indices first); cells, structs and objects with
+  // variables of their own, checked when libmatio reads them.
+  const char* const parts[] = {"array flags", "dimensions", "name", "data", "data", "data", "data"};
+  std::size_t checked = 3;
+  for (std::size_t k = 0; k < checked; ++k) {
+    const char* part = parts[k];
+    if (pos + 8 > head.size() || pos >= matrix_bytes) return;  // libmatio will find the end itself
     const auto* tag = reinterpret_cast<const unsigned char*>(head.data() + pos);
     const std::uint32_t first = load_u32(tag, swap);
     std::uint64_t bytes = 0, used = 0;
@@ -291,6 +296,10 @@ void check_matrix_header(const std::string& head, std::uint64_t matrix_bytes, bo
                 "variable #" + std::to_string(number) + " whose " + part + " claim " + std::to_string(bytes) +
                     " bytes of a variable of " + std::to_string(matrix_bytes) + (e.compressed ? " (inflated)" : ""),
                 "a size the variable can hold: the file is damaged");
+    if (k == 0 && pos + 12 <= head.size()) {
+      const std::uint32_t array_class = load_u32(tag + 8, swap) & 0xFF;  // mxCHAR_CLASS 4 ... mxUINT64_CLASS 15
+      if (array_class >= 4 && array_class <= 15) checked = std::size(parts);
+    }
     pos += used;
   }
 }
