@@ -283,15 +283,17 @@ void check_matrix_header(const std::string& head, std::uint64_t matrix_bytes, bo
     if (pos + 8 > head.size() || pos >= matrix_bytes) return;  // libmatio will find the end itself
     const auto* tag = reinterpret_cast<const unsigned char*>(head.data() + pos);
     const std::uint32_t first = load_u32(tag, swap);
-    std::uint64_t bytes = 0, used = 0;
+    std::uint64_t bytes = 0, used = 0, room = 0;
     if (first >> 16) {
-      bytes = first >> 16;  // small element: the data sits in the tag's second word
+      bytes = first >> 16;  // small element: up to 4 bytes of data in the tag's second word
       used = 8;
+      room = pos + 8 <= matrix_bytes ? 4 : 0;
     } else {
       bytes = load_u32(tag + 4, swap);
       used = 8 + (bytes + 7) / 8 * 8;
+      room = matrix_bytes - std::min(matrix_bytes, pos + 8);
     }
-    if (bytes > matrix_bytes - std::min(matrix_bytes, pos + 8))
+    if (bytes > room)
       fail_data(path.string() + " at byte offset " + std::to_string(e.offset),
                 "variable #" + std::to_string(number) + " whose " + part + " claim " + std::to_string(bytes) +
                     " bytes of a variable of " + std::to_string(matrix_bytes) + (e.compressed ? " (inflated)" : ""),
