@@ -2,29 +2,33 @@ include(GoogleTest)
 # The report test reads Chromium's screenshot.
 find_package(PNG REQUIRED)
 
-# What every test program shares, compiled once.
+# What every test program shares, compiled once: support.cpp, the libraries,
+# the flags, and a precompiled header (GoogleTest, JSON) that every test
+# program reuses, so those headers are parsed once per build, not per test.
 add_library(bcg_test_support STATIC support.cpp)
-target_compile_definitions(bcg_test_support PRIVATE
-  BCG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
+target_include_directories(bcg_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  ${PROJECT_SOURCE_DIR}/acquisition/src ${PROJECT_SOURCE_DIR}/dsp/src
+  ${PROJECT_SOURCE_DIR}/model/src ${PROJECT_SOURCE_DIR}/compare/src)
+target_link_libraries(bcg_test_support PUBLIC bcg_acquisition bcg_dsp bcg_model bcg_compare
+  GTest::gtest GTest::gmock nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus
+  PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib PkgConfig::FFTW3)
+target_compile_definitions(bcg_test_support PUBLIC
+  BCG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BCG_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+  BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
+# The test code itself needs no -O2 (the libraries under test keep their
+# build type's flags); -O1 compiles GoogleTest's expansions much faster.
+target_compile_options(bcg_test_support PUBLIC -O1)
+target_precompile_headers(bcg_test_support PRIVATE
+  <gtest/gtest.h> <gmock/gmock.h> <nlohmann/json.hpp> <filesystem> <string> <vector>)
 
 # One test program per module file: tests/test_<module>.cpp.
 file(GLOB BCG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source ${BCG_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  # The test code itself needs no -O2 (the libraries under test keep their
-  # build type's flags); -O1 compiles GoogleTest's expansions much faster.
-  target_compile_options(${name} PRIVATE -O1)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-    ${PROJECT_SOURCE_DIR}/acquisition/src ${PROJECT_SOURCE_DIR}/dsp/src
-    ${PROJECT_SOURCE_DIR}/model/src ${PROJECT_SOURCE_DIR}/compare/src)
-  target_link_libraries(${name} PRIVATE bcg_test_support bcg_acquisition bcg_dsp bcg_model bcg_compare
-    GTest::gtest GTest::gmock GTest::gtest_main nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus
-    PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib PkgConfig::FFTW3)
-  target_compile_definitions(${name} PRIVATE
-    BCG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    BCG_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
-    BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
+  target_link_libraries(${name} PRIVATE bcg_test_support GTest::gtest_main)
+  target_precompile_headers(${name} REUSE_FROM bcg_test_support)
   add_dependencies(${name} bcg)
   if(name STREQUAL "test_compare_report")
     target_link_libraries(${name} PRIVATE PNG::PNG)
