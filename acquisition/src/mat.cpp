@@ -762,9 +762,12 @@ class LabChartReader {
     std::vector<double> block_offset_s(blocks_, 0.0);
     if (!block_times.empty()) {
       for (std::size_t b = 0; b < blocks_; ++b) {
-        if (!std::isfinite(block_times[b]))
+        // Years 0 to 9999: anything else is damage, and would overflow the
+        // millisecond count the start time is formatted from.
+        constexpr double datenum_of_year_10000 = 3652426.0;
+        if (!(block_times[b] >= 0.0 && block_times[b] < datenum_of_year_10000))
           fail_data(var_where(path, "blocktimes"), "block " + std::to_string(b + 1) + " at " + format_number(block_times[b]),
-                    "MATLAB datenums");
+                    "MATLAB datenums of years 0 to 9999");
         block_offset_s[b] = (block_times[b] - block_times[0]) * 86400.0;
       }
       rec.metadata.start_time = format_iso_datenum(block_times[0]);
