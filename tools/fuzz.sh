@@ -43,6 +43,7 @@ run_one() {
   mkdir -p "$out/corpus/$parser" "$out/findings/$parser"
   # The first corpus folder receives new inputs; the committed seeds stay as they are.
   if UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ASAN_OPTIONS=detect_leaks=1 \
+      LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp" \
       "$out/bin/fuzz_$parser" "$out/corpus/$parser" "tests/fuzz/corpus/$parser" "${dict[@]}" \
       -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 -malloc_limit_mb=512 -print_final_stats=1 \
       -artifact_prefix="$out/findings/$parser/" >"$out/logs/$parser.log" 2>&1; then
