@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -227,6 +228,59 @@ TEST(SensitivityCli, ResumeRunsOnlyWhatIsMissingAndGivesTheUninterruptedIndices)
   EXPECT_NE(ef_whole, ef_marked);
   EXPECT_EQ(indices(whole)["features"]["LV_SV_ml"], indices(marked)["features"]["LV_SV_ml"]);
   EXPECT_NE(original_ef, "1000");
+}
+
+// A real SIGINT in the middle of a study: exit 130, the finished runs kept in
+// the study folder, and --resume completes it with every run exactly once.
+TEST(SensitivityCli, SigintMidStudyKeepsTheFinishedRunsForResume) {
+  ScratchDir dir;
+  const auto study = dir / "study";
+  // 16 base samples over 3 parameters: 80 runs, a few seconds on one thread.
+  std::vector<std::string> args{BCG_EXECUTABLE, "sensitivity", "--method", "sobol", "--params", "qL,ELS,C15",
+                                "--samples", "16", "--cycles", "3", "--threads", "1", "--out", study.string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 2, (dir / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, args[0].c_str(), &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  // Wait (up to a minute) for two finished runs below the header, then interrupt.
+  int status = 0;
+  bool exited = false;
+  for (int tick = 0; tick < 12000; ++tick) {
+    if (fs::exists(study / "runs.csv") && lines_of(read_text(study / "runs.csv")).size() >= 3) break;
+    if (waitpid(pid, &status, WNOHANG) == pid) {
+      exited = true;
+      break;
+    }
+    ::usleep(5000);
+  }
+  ASSERT_FALSE(exited) << "the study ended before it could be interrupted: " << read_text(dir / "stderr.txt");
+  ::kill(pid, SIGINT);
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << read_text(dir / "stderr.txt");
+  EXPECT_FALSE(fs::exists(study / "indices.csv"));  // no result that looks whole
+  const auto kept = lines_of(read_text(study / "runs.csv"));
+  ASSERT_GE(kept.size(), 3u);
+  EXPECT_LT(kept.size(), 81u);
+  for (const auto& entry : fs::directory_iterator(dir.path()))
+    EXPECT_TRUE(entry.path() == study || entry.path().filename() == "stderr.txt") << "left behind: " << entry.path();
+
+  const auto run = run_bcg({"sensitivity", "--resume", study.string(), "--threads", "2"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto rows = lines_of(read_text(study / "runs.csv"));
+  std::set<std::string> numbers;
+  for (std::size_t i = 1; i < rows.size(); ++i) numbers.insert(cells_of(rows[i])[0]);
+  EXPECT_EQ(numbers.size(), 80u);
+  EXPECT_EQ(rows.size(), 81u);  // each run once
+  // The runs finished before the signal are kept as they were.
+  for (std::size_t i = 1; i + 1 < kept.size(); ++i)
+    EXPECT_NE(std::find(rows.begin(), rows.end(), kept[i]), rows.end()) << kept[i];
+  EXPECT_TRUE(fs::exists(study / "indices.csv"));
 }
 
 TEST(SensitivityCli, AFailedRunIsRecordedWithItsReasonAndLeftOut) {
