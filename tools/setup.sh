@@ -48,7 +48,11 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake --preset release -DBCG_WERROR="${BCG_WERROR:-OFF}" >/dev/null
+# The test run leaves the benchmarks out (they time, they do not test, and CI
+# has 20 minutes); the other modes build them too.
+benchmarks=ON
+if [ "$mode" = --test ]; then benchmarks=OFF; fi
+cmake --preset release -DBCG_WERROR="${BCG_WERROR:-OFF}" -DBCG_BUILD_BENCHMARKS="$benchmarks" >/dev/null
 cmake --build --preset release -j "$jobs"
 
 case "$mode" in
