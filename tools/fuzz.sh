@@ -21,6 +21,19 @@ case "$seconds" in
   ''|*[!0-9]*) echo "usage: tools/fuzz.sh [SECONDS [PARSER...]]" >&2; exit 2 ;;
 esac
 
+# clang and its libFuzzer runtime, from Debian, when missing.
+fuzz_packages=(clang libclang-rt-14-dev)
+missing=()
+for package in "${fuzz_packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  as_root=()
+  [ "$(id -u)" -eq 0 ] || as_root=(sudo)
+  "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -q
+  "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz -j "$(nproc 2>/dev/null || echo 2)"
 

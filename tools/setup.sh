@@ -22,7 +22,6 @@ packages=(
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libssl-dev libboost-dev
   libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang libclang-rt-14-dev
   gnuplot-nox chromium chromium-driver libpng-dev
 )
 
