@@ -17,8 +17,9 @@ target_compile_definitions(bcg_test_support PUBLIC
   BCG_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
   BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
 # The test code itself needs no -O2 (the libraries under test keep their
-# build type's flags); -O1 compiles GoogleTest's expansions much faster.
-target_compile_options(bcg_test_support PUBLIC -O1)
+# build type's flags); -O1 compiles GoogleTest's expansions much faster, and
+# under the sanitizers -O0 three times faster again.
+target_compile_options(bcg_test_support PUBLIC $<IF:$<BOOL:${BCG_SANITIZE}>,-O0,-O1>)
 target_precompile_headers(bcg_test_support PRIVATE
   <gtest/gtest.h> <gmock/gmock.h> <nlohmann/json.hpp> <filesystem> <string> <vector>)
 

@@ -7,3 +7,8 @@ if(MPI_CXX_FOUND)
   target_compile_definitions(bcg PRIVATE BCG_WITH_MPI)
   target_link_libraries(bcg PRIVATE MPI::MPI_CXX)
 endif()
+if(BCG_SANITIZE)
+  # The command files only parse options and call the libraries: under the
+  # sanitizers -O0 compiles them three times faster, and the libraries keep -O1.
+  target_compile_options(bcg PRIVATE -O0)
+endif()
