@@ -11,11 +11,13 @@
 #include "bcg/error.hpp"
 #include "fft.hpp"
 #include "filter_internal.hpp"
+#include "memory.hpp"
 
 namespace bcg::dsp {
 namespace {
 
 using Complex = std::complex<double>;
+using detail::advise_huge_pages;
 
 std::string number(double value) {
   char text[32];
@@ -140,43 +142,46 @@ std::vector<Section> zpk_to_sos(std::vector<Complex> z, std::vector<Complex> p, 
   return sos;
 }
 
-// Transposed direct form II, scipy's sosfilt; `state` is updated. The number
-// of sections is a template parameter for the usual orders so that the
-// states stay in registers (the recursion is the cost of a long recording).
+// Transposed direct form II, scipy's sosfilt, over n samples from `in` to
+// `out` (which may be the same), stepping by `step` (-1 runs backwards, so the
+// backward pass of sosfiltfilt needs no reversed copy); `state` is updated.
+// The number of sections is a template parameter for the usual orders so
+// that the states stay in registers (the recursion is the cost of a long
+// recording).
 template <std::size_t Sections>
-void filter_fixed(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state, double* x,
-                  std::size_t n) {
+void filter_fixed(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state, const double* in,
+                  double* out, std::size_t n, std::ptrdiff_t step) {
   double b0[Sections], b1[Sections], b2[Sections], a1[Sections], a2[Sections], z0[Sections], z1[Sections];
   for (std::size_t s = 0; s < Sections; ++s) {
     b0[s] = sos[s][0], b1[s] = sos[s][1], b2[s] = sos[s][2], a1[s] = sos[s][4], a2[s] = sos[s][5];
     z0[s] = state[s][0], z1[s] = state[s][1];
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    double v = x[i];
+  for (std::size_t i = 0; i < n; ++i, in += step, out += step) {
+    double v = *in;
     for (std::size_t s = 0; s < Sections; ++s) {
       const double y = b0[s] * v + z0[s];
       z0[s] = b1[s] * v - a1[s] * y + z1[s];
       z1[s] = b2[s] * v - a2[s] * y;
       v = y;
     }
-    x[i] = v;
+    *out = v;
   }
   for (std::size_t s = 0; s < Sections; ++s) state[s] = {z0[s], z1[s]};
 }
 
-void filter_in_place(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state,
-                     double* x, std::size_t n) {
+void filter_run(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state, const double* in,
+                double* out, std::size_t n, std::ptrdiff_t step = 1) {
   switch (sos.size()) {
-    case 1: return filter_fixed<1>(sos, state, x, n);
-    case 2: return filter_fixed<2>(sos, state, x, n);
-    case 3: return filter_fixed<3>(sos, state, x, n);
-    case 4: return filter_fixed<4>(sos, state, x, n);
-    case 5: return filter_fixed<5>(sos, state, x, n);
-    case 6: return filter_fixed<6>(sos, state, x, n);
+    case 1: return filter_fixed<1>(sos, state, in, out, n, step);
+    case 2: return filter_fixed<2>(sos, state, in, out, n, step);
+    case 3: return filter_fixed<3>(sos, state, in, out, n, step);
+    case 4: return filter_fixed<4>(sos, state, in, out, n, step);
+    case 5: return filter_fixed<5>(sos, state, in, out, n, step);
+    case 6: return filter_fixed<6>(sos, state, in, out, n, step);
     default: break;
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    double v = x[i];
+  for (std::size_t i = 0; i < n; ++i, in += step, out += step) {
+    double v = *in;
     for (std::size_t s = 0; s < sos.size(); ++s) {
       const Section& c = sos[s];
       auto& z = state[s];
@@ -185,8 +190,59 @@ void filter_in_place(const std::vector<Section>& sos, std::vector<std::array<dou
       z[1] = c[2] * v - c[5] * y;
       v = y;
     }
-    x[i] = v;
+    *out = v;
   }
+}
+
+// sosfiltfilt's padding: 3 x (2 x sections + 1) samples, fewer when every
+// section lacks a z^-2 term on one side.
+std::size_t zero_phase_pad(const std::vector<Section>& sos) {
+  std::size_t taps = 2 * sos.size() + 1;
+  const auto zero_b2 = std::count_if(sos.begin(), sos.end(), [](const Section& c) { return c[2] == 0; });
+  const auto zero_a2 = std::count_if(sos.begin(), sos.end(), [](const Section& c) { return c[5] == 0; });
+  taps -= static_cast<std::size_t>(std::min(zero_b2, zero_a2));
+  return 3 * taps;
+}
+
+// sosfiltfilt from `in` to `out` (n samples; they may be the same buffer).
+// The odd extensions on either side are filtered from small buffers of
+// their own, so no extended copy of the signal is made; each pass starts
+// from the steady state for its first sample, as scipy's does.
+void filter_zero_phase(const std::vector<Section>& sos, std::size_t pad, const double* in, double* out,
+                       std::size_t n) {
+  std::vector<double> head(pad), tail(pad);
+  for (std::size_t i = 0; i < pad; ++i) head[i] = 2 * in[0] - in[pad - i];
+  for (std::size_t i = 0; i < pad; ++i) tail[i] = 2 * in[n - 1] - in[n - 2 - i];
+  const auto zi = steady_state_initial(sos);
+  auto scaled = [&](double by) {
+    auto state = zi;
+    for (auto& s : state) s = {s[0] * by, s[1] * by};
+    return state;
+  };
+  auto state = scaled(head.front());
+  filter_run(sos, state, head.data(), head.data(), pad);
+  filter_run(sos, state, in, out, n);
+  filter_run(sos, state, tail.data(), tail.data(), pad);
+  state = scaled(tail.back());
+  filter_run(sos, state, tail.data() + pad - 1, tail.data() + pad - 1, pad, -1);
+  filter_run(sos, state, out + n - 1, out + n - 1, n, -1);
+}
+
+void check_zero_phase_length(std::size_t n, std::size_t pad, int order) {
+  if (n <= pad)
+    fail_data("signal of " + std::to_string(n) + " samples",
+              "too few samples for a zero-phase filter of order " + std::to_string(order),
+              "more than " + std::to_string(pad) + " samples (the sosfiltfilt pad)");
+}
+
+// A fresh buffer of n doubles for a long signal, on transparent huge pages
+// where the kernel offers them: a fresh 4 KiB page costs a fault on first
+// touch, and on a virtual machine those faults were most of a filter's time.
+std::vector<double> fresh_samples(std::size_t n) {
+  std::vector<double> y;
+  y.reserve(n);
+  advise_huge_pages(y.data(), n * sizeof(double));
+  return y;
 }
 
 void check_finite(std::span<const double> x) {
@@ -252,42 +308,12 @@ void bandpass_in_place(std::vector<double>& x, double fs_hz, const BandpassConfi
   const auto sos = design_bandpass(fs_hz, config);
   if (!config.zero_phase) {
     std::vector<std::array<double, 2>> state(sos.size(), {0.0, 0.0});
-    filter_in_place(sos, state, x.data(), x.size());
+    filter_run(sos, state, x.data(), x.data(), x.size());
     return;
   }
-  // sosfiltfilt: odd extension of 3 x (2 x sections + 1) samples each side,
-  // each pass started from the steady state for its first sample.
-  std::size_t taps = 2 * sos.size() + 1;
-  const auto zero_b2 = std::count_if(sos.begin(), sos.end(), [](const Section& c) { return c[2] == 0; });
-  const auto zero_a2 = std::count_if(sos.begin(), sos.end(), [](const Section& c) { return c[5] == 0; });
-  taps -= static_cast<std::size_t>(std::min(zero_b2, zero_a2));
-  const std::size_t pad = 3 * taps;
-  const std::size_t n = x.size();
-  if (n <= pad)
-    fail_data("signal of " + std::to_string(n) + " samples",
-              "too few samples for a zero-phase filter of order " + std::to_string(config.order),
-              "more than " + std::to_string(pad) + " samples (the sosfiltfilt pad)");
-  std::vector<double> ext(n + 2 * pad);
-  for (std::size_t i = 0; i < pad; ++i) ext[i] = 2 * x[0] - x[pad - i];
-  std::copy(x.begin(), x.end(), ext.begin() + static_cast<std::ptrdiff_t>(pad));
-  for (std::size_t i = 0; i < pad; ++i) ext[pad + n + i] = 2 * x[n - 1] - x[n - 2 - i];
-  x.clear();
-  x.shrink_to_fit();
-  const auto zi = steady_state_initial(sos);
-  auto scaled = [&](double by) {
-    auto state = zi;
-    for (auto& s : state) s = {s[0] * by, s[1] * by};
-    return state;
-  };
-  auto state = scaled(ext.front());
-  filter_in_place(sos, state, ext.data(), ext.size());
-  std::reverse(ext.begin(), ext.end());
-  state = scaled(ext.front());
-  filter_in_place(sos, state, ext.data(), ext.size());
-  std::reverse(ext.begin(), ext.end());
-  ext.erase(ext.begin() + static_cast<std::ptrdiff_t>(pad + n), ext.end());
-  ext.erase(ext.begin(), ext.begin() + static_cast<std::ptrdiff_t>(pad));
-  x = std::move(ext);
+  const std::size_t pad = zero_phase_pad(sos);
+  check_zero_phase_length(x.size(), pad, config.order);
+  filter_zero_phase(sos, pad, x.data(), x.data(), x.size());
 }
 
 }  // namespace detail
@@ -295,8 +321,17 @@ void bandpass_in_place(std::vector<double>& x, double fs_hz, const BandpassConfi
 std::vector<double> bandpass(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
   check_config(fs_hz, config);
   check_finite(x);
-  std::vector<double> y(x.begin(), x.end());
-  detail::bandpass_in_place(y, fs_hz, config);
+  const auto sos = design_bandpass(fs_hz, config);
+  const std::size_t pad = config.zero_phase ? zero_phase_pad(sos) : 0;
+  if (config.zero_phase) check_zero_phase_length(x.size(), pad, config.order);
+  std::vector<double> y = fresh_samples(x.size());
+  y.resize(x.size());
+  if (config.zero_phase) {
+    filter_zero_phase(sos, pad, x.data(), y.data(), x.size());
+  } else {
+    std::vector<std::array<double, 2>> state(sos.size(), {0.0, 0.0});
+    filter_run(sos, state, x.data(), y.data(), x.size());
+  }
   return y;
 }
 
