@@ -9,11 +9,11 @@
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "bcg/error.hpp"
 #include "equations.hpp"
+#include "sundials_kernels.hpp"
 
 namespace bcg::model {
 namespace {
@@ -46,14 +46,30 @@ struct Problem {
       : circuit(c), modes(c), activations(c.chambers.size()), activation_rates(c.chambers.size()),
         scratch_yp(c.state_size), scratch_p(c.nodes.size()) {}
 
+  // The activations at t. CVODE evaluates the right-hand side, the Jacobian
+  // and the roots several times at one t: the tanh are computed once.
   void set_time(double t) {
-    const double phase = t - cycle_start;
-    for (std::size_t k = 0; k < activations.size(); ++k) {
-      const double q = circuit.activation_rates[k];
-      activations[k] = systolic ? detail::activation(std::min(phase, circuit.systole * (1 - 1e-15)), q, circuit) : 0.0;
-      activation_rates[k] =
-          systolic ? detail::activation_rate_of_change(std::min(phase, circuit.systole * (1 - 1e-15)), q, circuit) : 0.0;
-    }
+    if (t == activations_time_) return;
+    activations_time_ = t;
+    rates_time_ = std::numeric_limits<double>::quiet_NaN();
+    const double phase = std::min(t - cycle_start, circuit.systole * (1 - 1e-15));
+    for (std::size_t k = 0; k < activations.size(); ++k)
+      activations[k] = systolic ? detail::activation(phase, circuit.activation_rates[k], circuit) : 0.0;
+  }
+  /// The activations and their rates of change at t (the recorder's f_A needs da/dt).
+  void set_time_and_rates(double t) {
+    set_time(t);
+    if (t == rates_time_) return;
+    rates_time_ = t;
+    const double phase = std::min(t - cycle_start, circuit.systole * (1 - 1e-15));
+    for (std::size_t k = 0; k < activations.size(); ++k)
+      activation_rates[k] = systolic ? detail::activation_rate_of_change(phase, circuit.activation_rates[k], circuit) : 0.0;
+  }
+  /// Enters a systolic or diastolic segment of the cycle starting at cycle_start.
+  void set_segment(double start, bool is_systolic) {
+    cycle_start = start;
+    systolic = is_systolic;
+    activations_time_ = rates_time_ = std::numeric_limits<double>::quiet_NaN();
   }
   void use_mode(std::uint32_t open) {
     open_valves = open;
@@ -87,6 +103,10 @@ struct Problem {
       use_mode(next);
     }
   }
+
+ private:
+  double activations_time_ = std::numeric_limits<double>::quiet_NaN();
+  double rates_time_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
@@ -140,7 +160,12 @@ class Integrator {
     s_.y = N_VNew_Serial(static_cast<sunindextype>(n_), s_.context);
     s_.sample = N_VNew_Serial(static_cast<sunindextype>(n_), s_.context);
     s_.matrix = SUNDenseMatrix(static_cast<sunindextype>(n_), static_cast<sunindextype>(n_), s_.context);
-    s_.solver = SUNLinSol_Dense(s_.y, s_.matrix, s_.context);
+    if (s_.y && s_.sample && s_.matrix) {
+      detail::use_compiled_vector_kernels(s_.y);  // before CVodeInit clones y
+      detail::use_compiled_vector_kernels(s_.sample);
+      detail::use_compiled_matrix_kernels(s_.matrix);
+      s_.solver = detail::dense_lu_solver(s_.matrix, s_.context);
+    }
     s_.cvode = CVodeCreate(CV_BDF, s_.context);
     if (!s_.y || !s_.sample || !s_.matrix || !s_.solver || !s_.cvode) fail_data("solver", "SUNDIALS objects not created", "memory");
     std::copy(c.initial_state.begin(), c.initial_state.end(), N_VGetArrayPointer(s_.y));
@@ -170,8 +195,7 @@ class Integrator {
 
   /// Enters the segment starting at the current time: systole or diastole of `cycle_start`'s cycle.
   void begin_segment(double cycle_start, bool systolic, double end) {
-    problem_.cycle_start = cycle_start;
-    problem_.systolic = systolic;
+    problem_.set_segment(cycle_start, systolic);
     problem_.set_time(t_);
     problem_.settle_valves(y(), 0);
     segment_end_ = end;
@@ -259,7 +283,9 @@ std::vector<double> gradient(const std::vector<double>& f, double dt) {
   return d;
 }
 
-// Appends the sample at the current time: states, pressures, flows and BCG.
+// Stores the sample at the current time: states, pressures, flows and BCG.
+// The series are sized ahead (a run's sample count is known per cycle), so a
+// sample is written in place rather than appended to some fifty vectors.
 class Recorder {
  public:
   Recorder(const CompiledCircuit& c, Simulation& sim)
@@ -270,39 +296,57 @@ class Recorder {
     sim_.flow_ml_s.resize(c.branches.size());
   }
 
+  /// Makes room for `more` samples after those recorded.
+  void make_room(std::size_t more) {
+    const std::size_t needed = count_ + more;
+    if (needed <= sim_.time_s.size()) return;
+    resize_series(std::max(needed, 2 * sim_.time_s.size()));
+  }
+  /// Trims the series to the samples recorded.
+  void finish() { resize_series(count_); }
+
   void record(Problem& problem, double t, const double* y) {
-    problem.set_time(t);
+    if (count_ == sim_.time_s.size()) make_room(1);
+    const std::size_t i = count_++;
+    problem.set_time_and_rates(t);
     const ModeSystem& mode = *problem.mode;
     mode.derivative(problem.activations, y, yp_.data());
     // y'' = G(t) y' + dG/dt y: the exact second derivative inside a segment.
     mode.derivative(problem.activations, yp_.data(), ypp_.data());
     for (std::size_t c = 0; c < problem.activations.size(); ++c)  // remove h (not multiplied by y')
       if (problem.activations[c] != 0.0)
-        for (std::size_t i = 0; i < ypp_.size(); ++i) ypp_[i] -= problem.activations[c] * mode.h[c][i];
+        for (std::size_t k = 0; k < ypp_.size(); ++k) ypp_[k] -= problem.activations[c] * mode.h[c][k];
     mode.time_derivative(problem.activation_rates, y, ft_.data());
     detail::pressures(c_, problem.activations, y, yp_.data(), p_.data());
     detail::flows(c_, problem.open_valves, y, p_.data(), q_.data());
-    sim_.time_s.push_back(t);
+    sim_.time_s[i] = t;
     double fd = 0, fv = 0, fa = 0;
     for (std::size_t k = 0; k < c_.nodes.size(); ++k) {
-      sim_.volume_ml[k].push_back(y[k]);
-      sim_.pressure_mmHg[k].push_back(p_[k]);
+      sim_.volume_ml[k][i] = y[k];
+      sim_.pressure_mmHg[k][i] = p_[k];
       if (c_.nodes[k].in_bcg) {
         fd += c_.nodes[k].y_cm * y[k];
         fv += c_.nodes[k].y_cm * yp_[k];
         fa += c_.nodes[k].y_cm * (ypp_[k] + ft_[k]);
       }
     }
-    for (std::size_t b = 0; b < c_.branches.size(); ++b) sim_.flow_ml_s[b].push_back(q_[b]);
-    sim_.fD_g_cm.push_back(c_.blood_density * fd);
-    sim_.fV_exact_g_cm_s.push_back(c_.blood_density * fv);
-    sim_.fA_exact_dyne.push_back(c_.blood_density * fa);
+    for (std::size_t b = 0; b < c_.branches.size(); ++b) sim_.flow_ml_s[b][i] = q_[b];
+    sim_.fD_g_cm[i] = c_.blood_density * fd;
+    sim_.fV_exact_g_cm_s[i] = c_.blood_density * fv;
+    sim_.fA_exact_dyne[i] = c_.blood_density * fa;
   }
 
  private:
+  void resize_series(std::size_t n) {
+    for (auto* series : {&sim_.time_s, &sim_.fD_g_cm, &sim_.fV_exact_g_cm_s, &sim_.fA_exact_dyne}) series->resize(n);
+    for (auto* group : {&sim_.volume_ml, &sim_.pressure_mmHg, &sim_.flow_ml_s})
+      for (auto& series : *group) series.resize(n);
+  }
+
   const CompiledCircuit& c_;
   Simulation& sim_;
   std::vector<double> yp_, ypp_, ft_, p_, q_;
+  std::size_t count_ = 0;
 };
 
 VentricleMetrics ventricle(const Simulation& sim, std::size_t node, double period) {
@@ -390,7 +434,10 @@ Simulation simulate(const Circuit& circuit, const Parameters& parameters, const 
   bool steady = false;
   std::vector<double> times(per_cycle);
   auto record = [&](double t, const double* y) { recorder.record(integrator.problem(), t, y); };
+  // A fixed run's samples are known; a steady run grows cycle by cycle.
+  recorder.make_room(config.steady ? per_cycle + 1 : static_cast<std::size_t>(max_cycles) * per_cycle + 1);
   for (int k = 0; k < max_cycles && !steady; ++k) {
+    recorder.make_room(per_cycle + 1);
     const double start = k * period;
     for (std::size_t j = 0; j < per_cycle; ++j) times[j] = start + static_cast<double>(j) * step;
     std::copy(integrator.y(), integrator.y() + c.nodes.size(), previous.begin());
@@ -416,6 +463,7 @@ Simulation simulate(const Circuit& circuit, const Parameters& parameters, const 
     integrator.begin_segment(t_end, true, t_end + c.systole);
     recorder.record(integrator.problem(), t_end, integrator.y());
   }
+  recorder.finish();
   sim.fV_g_cm_s = gradient(sim.fD_g_cm, step);
   sim.fA_dyne = gradient(sim.fV_g_cm_s, step);
   sim.stats = integrator.stats();

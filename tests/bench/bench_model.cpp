@@ -20,13 +20,16 @@ namespace {
 void BM_Simulate8Cycles(benchmark::State& state) {
   const auto& circuit = bcg::model::default_circuit();
   bcg::model::SimulationConfig config;
-  long steps = 0;
+  bcg::model::SolverStats stats;
   for (auto _ : state) {
     auto sim = bcg::model::simulate(circuit, circuit.parameters, config);
-    steps = sim.stats.steps;
+    stats = sim.stats;
     benchmark::DoNotOptimize(sim.metrics.left.SV);
   }
-  state.counters["steps"] = static_cast<double>(steps);
+  state.counters["steps"] = static_cast<double>(stats.steps);
+  state.counters["rhs"] = static_cast<double>(stats.rhs_evaluations);
+  state.counters["jacobians"] = static_cast<double>(stats.jacobian_evaluations);
+  state.counters["restarts"] = static_cast<double>(stats.restarts);
 }
 BENCHMARK(BM_Simulate8Cycles)->Unit(benchmark::kMillisecond);
 
