@@ -18,31 +18,47 @@ std::mutex& planner_mutex() {
   return m;
 }
 
-// One length's plans and aligned buffers. Planning with FFTW_ESTIMATE does not
-// touch the buffers, and reusing a plan for many beats of one length keeps
-// the per-beat cost to the transform itself.
+// One length's aligned buffers and its plans, each made on first use: a
+// beat's length needs only the forward real transform, and an estimated plan
+// of an awkward length costs about half a millisecond. Planning with
+// FFTW_ESTIMATE does not touch the buffers.
 struct Plans {
   std::size_t n;
-  double* real;
-  fftw_complex* spectrum;
-  fftw_plan forward;
-  fftw_plan inverse;
+  double* real = nullptr;
+  fftw_complex* spectrum = nullptr;  // n / 2 + 1 bins, or n for the complex transforms
+  fftw_plan real_to_spectrum = nullptr, spectrum_to_real = nullptr, forward = nullptr, inverse = nullptr;
 
   explicit Plans(std::size_t length) : n(length) {
     std::lock_guard lock(planner_mutex());
     real = fftw_alloc_real(n);
-    spectrum = fftw_alloc_complex(n / 2 + 1);
-    forward = fftw_plan_dft_r2c_1d(static_cast<int>(n), real, spectrum, FFTW_ESTIMATE);
-    inverse = fftw_plan_dft_c2r_1d(static_cast<int>(n), spectrum, real, FFTW_ESTIMATE);
+    spectrum = fftw_alloc_complex(n);
   }
   Plans(const Plans&) = delete;
   Plans& operator=(const Plans&) = delete;
   ~Plans() {
     std::lock_guard lock(planner_mutex());
-    fftw_destroy_plan(forward);
-    fftw_destroy_plan(inverse);
+    for (fftw_plan p : {real_to_spectrum, spectrum_to_real, forward, inverse})
+      if (p) fftw_destroy_plan(p);
     fftw_free(real);
     fftw_free(spectrum);
+  }
+
+  fftw_plan r2c() { return made(real_to_spectrum, [&] { return fftw_plan_dft_r2c_1d(int(n), real, spectrum, FFTW_ESTIMATE); }); }
+  fftw_plan c2r() { return made(spectrum_to_real, [&] { return fftw_plan_dft_c2r_1d(int(n), spectrum, real, FFTW_ESTIMATE); }); }
+  fftw_plan c2c(bool backward) {
+    return made(backward ? inverse : forward, [&] {
+      return fftw_plan_dft_1d(int(n), spectrum, spectrum, backward ? FFTW_BACKWARD : FFTW_FORWARD, FFTW_ESTIMATE);
+    });
+  }
+
+ private:
+  template <class Make>
+  static fftw_plan made(fftw_plan& slot, Make make) {
+    if (!slot) {
+      std::lock_guard lock(planner_mutex());
+      slot = make();
+    }
+    return slot;
   }
 };
 
@@ -62,17 +78,24 @@ Plans& plans_for(std::size_t n) {
 
 }  // namespace
 
-std::vector<std::complex<double>> real_forward(std::span<const double> x) {
+void real_forward(std::span<const double> x, std::span<std::complex<double>> out) {
   Plans& plans = plans_for(x.size());
+  const fftw_plan plan = plans.r2c();
   std::copy(x.begin(), x.end(), plans.real);
-  fftw_execute(plans.forward);
-  std::vector<std::complex<double>> out(x.size() / 2 + 1);
+  fftw_execute(plan);
   for (std::size_t k = 0; k < out.size(); ++k) out[k] = {plans.spectrum[k][0], plans.spectrum[k][1]};
+}
+
+std::vector<std::complex<double>> real_forward(std::span<const double> x) {
+  std::vector<std::complex<double>> out(x.size() / 2 + 1);
+  real_forward(x, out);
   return out;
 }
 
-std::vector<double> real_inverse(std::span<const std::complex<double>> spectrum, std::size_t n) {
+void real_inverse(std::span<const std::complex<double>> spectrum, std::span<double> out) {
+  const std::size_t n = out.size();
   Plans& plans = plans_for(n);
+  const fftw_plan plan = plans.c2r();
   const std::size_t bins = n / 2 + 1;
   for (std::size_t k = 0; k < bins; ++k) {
     const auto v = k < spectrum.size() ? spectrum[k] : std::complex<double>{};
@@ -81,10 +104,22 @@ std::vector<double> real_inverse(std::span<const std::complex<double>> spectrum,
   }
   plans.spectrum[0][1] = 0.0;
   if (n % 2 == 0) plans.spectrum[bins - 1][1] = 0.0;
-  fftw_execute(plans.inverse);  // c2r overwrites its input: refilled on every call
-  std::vector<double> out(plans.real, plans.real + n);
-  for (double& v : out) v /= static_cast<double>(n);
+  fftw_execute(plan);  // c2r overwrites its input: refilled on every call
+  for (std::size_t i = 0; i < n; ++i) out[i] = plans.real[i] / static_cast<double>(n);
+}
+
+std::vector<double> real_inverse(std::span<const std::complex<double>> spectrum, std::size_t n) {
+  std::vector<double> out(n);
+  real_inverse(spectrum, out);
   return out;
+}
+
+void complex_transform(std::span<std::complex<double>> data, bool inverse) {
+  Plans& plans = plans_for(data.size());
+  const fftw_plan plan = plans.c2c(inverse);
+  for (std::size_t k = 0; k < data.size(); ++k) plans.spectrum[k][0] = data[k].real(), plans.spectrum[k][1] = data[k].imag();
+  fftw_execute(plan);
+  for (std::size_t k = 0; k < data.size(); ++k) data[k] = {plans.spectrum[k][0], plans.spectrum[k][1]};
 }
 
 }  // namespace bcg::dsp::detail

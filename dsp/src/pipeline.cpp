@@ -9,6 +9,7 @@
 #include "filter_internal.hpp"
 #include "peaks_internal.hpp"
 #include "statistics.hpp"
+#include "waveforms_internal.hpp"
 
 namespace bcg::dsp {
 namespace {
@@ -58,47 +59,68 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   const auto samples = static_cast<std::size_t>(std::round(config.resample.cycle_s * config.resample.output_rate_hz));
   const double dt = config.resample.cycle_s / double(samples);
 
-  // Steps 4 and 5: each beat to the median length, then to the cycle; zero mean.
-  std::vector<std::vector<double>> waveforms;
-  waveforms.reserve(candidates.size());
-  for (std::size_t i : candidates) {
-    const auto segment = filtered.subspan(beats[i].start, beats[i].end - beats[i].start);
-    std::vector<double> w;
-    if (config.resample.method == ResampleMethod::fourier) {
-      w = resample_fourier(resample_fourier(segment, median_length), samples);
-    } else {
-      const double closing = filtered[beats[i].end];
-      w = resample_linear(resample_linear(segment, median_length, &closing), samples, &closing);
+  // Steps 4 and 5: each beat to the median length, then to the cycle; zero
+  // mean. One row a beat of a matrix, so that no beat allocates.
+  const std::size_t count = candidates.size();
+  std::vector<double> matrix(count * samples);
+  auto row = [&](std::size_t k) { return std::span<double>(matrix).subspan(k * samples, samples); };
+  if (config.resample.method == ResampleMethod::fourier) {
+    // In order of length, so that beats of one length share its chirp.
+    std::vector<std::size_t> by_length(count);
+    std::iota(by_length.begin(), by_length.end(), std::size_t{0});
+    std::stable_sort(by_length.begin(), by_length.end(), [&](std::size_t a, std::size_t b) {
+      return beats[candidates[a]].end - beats[candidates[a]].start < beats[candidates[b]].end - beats[candidates[b]].start;
+    });
+    detail::TwoStepFourierResampler resampler(median_length, samples);
+    for (std::size_t k : by_length) {
+      const Beat& beat = beats[candidates[k]];
+      resampler.resample(filtered.subspan(beat.start, beat.end - beat.start), row(k));
     }
+  } else {
+    for (std::size_t k = 0; k < count; ++k) {
+      const Beat& beat = beats[candidates[k]];
+      const auto segment = filtered.subspan(beat.start, beat.end - beat.start);
+      const double closing = filtered[beat.end];
+      const auto w = resample_linear(resample_linear(segment, median_length, &closing), samples, &closing);
+      std::copy(w.begin(), w.end(), row(k).begin());
+    }
+  }
+  for (std::size_t k = 0; k < count; ++k) {
+    const auto w = row(k);
     const double mean = std::accumulate(w.begin(), w.end(), 0.0) / double(w.size());
     for (double& v : w) v -= mean;
-    waveforms.push_back(std::move(w));
   }
 
   // Step 6: align to the sample-wise median waveform.
+  std::vector<double> column(count);
   auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
-    std::vector<double> out(samples), column(rows.size());
+    std::vector<double> out(samples);
+    const std::span<double> values(column.data(), rows.size());
     for (std::size_t s = 0; s < samples; ++s) {
-      for (std::size_t r = 0; r < rows.size(); ++r) column[r] = waveforms[rows[r]][s];
-      out[s] = detail::percentile_in_place(column, 50.0);
+      for (std::size_t r = 0; r < rows.size(); ++r) values[r] = matrix[rows[r] * samples + s];
+      out[s] = detail::percentile_in_place(values, 50.0);
     }
     return out;
   };
-  std::vector<std::size_t> all(waveforms.size());
+  std::vector<std::size_t> all(count);
   std::iota(all.begin(), all.end(), std::size_t{0});
   const auto reference = samplewise_median(all);
   const double max_lag = config.align.max_lag_s / dt;
+  detail::LagSearch lag_search(reference, samples);
   std::vector<std::size_t> kept;
-  for (std::size_t k = 0; k < candidates.size(); ++k) {
+  for (std::size_t k = 0; k < count; ++k) {
     Beat& beat = beats[candidates[k]];
-    const LagFit fit = best_lag(waveforms[k], reference);
+    const LagFit fit = lag_search.fit(row(k));
     beat.correlation = fit.correlation;
     beat.lag_s = double(fit.lag) * dt;
     if (fit.correlation < config.align.min_correlation) beat.status = BeatStatus::low_correlation;
     else if (std::abs(double(fit.lag)) > max_lag + 1e-9) beat.status = BeatStatus::large_lag;
     else {
       beat.status = BeatStatus::kept;
-      waveforms[k] = shift_circular(waveforms[k], fit.lag);
+      // shift_circular in place: out[n] = w[(n + lag) mod len].
+      const auto w = row(k);
+      const long len = static_cast<long>(samples);
+      std::rotate(w.begin(), w.begin() + ((fit.lag % len) + len) % len, w.end());
       kept.push_back(k);
     }
   }
@@ -111,17 +133,21 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   t.median_length = median_length;
   t.acc.assign(samples, 0.0);
   t.acc_sd.assign(samples, 0.0);
-  for (std::size_t k : kept)
-    for (std::size_t s = 0; s < samples; ++s) t.acc[s] += waveforms[k][s];
+  for (std::size_t k : kept) {
+    const auto w = row(k);
+    for (std::size_t s = 0; s < samples; ++s) t.acc[s] += w[s];
+  }
   for (double& v : t.acc) v /= double(kept.size());
   if (kept.size() > 1) {
-    for (std::size_t k : kept)
-      for (std::size_t s = 0; s < samples; ++s) t.acc_sd[s] += std::pow(waveforms[k][s] - t.acc[s], 2);
+    for (std::size_t k : kept) {
+      const auto w = row(k);
+      for (std::size_t s = 0; s < samples; ++s) t.acc_sd[s] += std::pow(w[s] - t.acc[s], 2);
+    }
     for (double& v : t.acc_sd) v = std::sqrt(v / double(kept.size() - 1));
   }
   t.acc_median = samplewise_median(kept);
   if (config.keep_waveforms)
-    for (std::size_t k : kept) t.waveforms.push_back(std::move(waveforms[k]));
+    for (std::size_t k : kept) t.waveforms.emplace_back(row(k).begin(), row(k).end());
   // Step 8: velocity and displacement of one period.
   t.vel = integrate_periodic(t.acc, dt);
   t.disp = integrate_periodic(t.vel, dt);

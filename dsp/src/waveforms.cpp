@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdint>
+#include <numbers>
 #include <numeric>
 
 #include "fft.hpp"
+#include "waveforms_internal.hpp"
 
 namespace bcg::dsp {
 
@@ -45,30 +48,7 @@ std::vector<double> resample_linear(std::span<const double> x, std::size_t n, co
 }
 
 LagFit best_lag(std::span<const double> w, std::span<const double> r) {
-  const std::size_t n = std::max(w.size(), r.size());
-  if (n == 0) return {};
-  double ww = 0, rr = 0;
-  for (double v : w) ww += v * v;
-  for (double v : r) rr += v * v;
-  if (!(ww > 0) || !(rr > 0)) return {};
-  // Zero-padded to at least 2n - 1 so the circular correlation is the linear one.
-  std::size_t size = 1;
-  while (size < 2 * n - 1) size *= 2;
-  std::vector<double> wp(size, 0.0), rp(size, 0.0);
-  std::copy(w.begin(), w.end(), wp.begin());
-  std::copy(r.begin(), r.end(), rp.begin());
-  auto fw = detail::real_forward(wp);
-  const auto fr = detail::real_forward(rp);
-  for (std::size_t k = 0; k < fw.size(); ++k) fw[k] *= std::conj(fr[k]);
-  const auto c = detail::real_inverse(fw, size);  // c[lag mod size] = sum w[n + lag] r[n]
-  LagFit best{0, -INFINITY};
-  const long span_w = static_cast<long>(w.size()), span_r = static_cast<long>(r.size());
-  for (long lag = -(span_r - 1); lag <= span_w - 1; ++lag) {
-    const double value = c[static_cast<std::size_t>((lag + static_cast<long>(size)) % static_cast<long>(size))];
-    if (value > best.correlation) best = {lag, value};
-  }
-  best.correlation /= std::sqrt(ww * rr);
-  return best;
+  return detail::LagSearch(r, w.size()).fit(w);
 }
 
 std::vector<double> shift_circular(std::span<const double> w, long lag) {
@@ -94,3 +74,95 @@ std::vector<double> integrate_periodic(std::span<const double> x, double dt) {
 }
 
 }  // namespace bcg::dsp
+
+namespace bcg::dsp::detail {
+
+TwoStepFourierResampler::TwoStepFourierResampler(std::size_t middle, std::size_t n) : middle_(middle), n_(n) {}
+
+void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins) {
+  if (length == chirp_length_ && bins == chirp_bins_) return;
+  chirp_length_ = length;
+  chirp_bins_ = bins;
+  // X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), w_j = e^{-i pi j^2 / N}: a linear
+  // convolution, circular without wrap-around for k < bins when the FFT size
+  // is at least N + bins - 1. j^2 is reduced modulo 2N first, so that the
+  // angle stays below 2 pi and the chirp keeps full precision.
+  std::size_t size = 1;
+  while (size < length + bins - 1) size *= 2;
+  chirp_.resize(length);
+  const auto period = static_cast<std::uint64_t>(2 * length);
+  for (std::size_t j = 0; j < length; ++j) {
+    const std::uint64_t phase = (std::uint64_t{j} * j) % period;
+    chirp_[j] = std::polar(1.0, -std::numbers::pi * double(phase) / double(length));
+  }
+  kernel_spectrum_.assign(size, 0.0);
+  for (std::size_t j = 0; j < bins; ++j) kernel_spectrum_[j] = std::conj(chirp_[j]);
+  for (std::size_t j = 1; j < length; ++j) kernel_spectrum_[size - j] = std::conj(chirp_[j]);
+  complex_transform(kernel_spectrum_, false);
+  for (auto& v : kernel_spectrum_) v /= double(size);
+  work_.resize(size);
+}
+
+void TwoStepFourierResampler::resample(std::span<const double> x, std::span<double> out) {
+  const std::size_t nx = x.size(), m = middle_, n = n_;
+  const std::size_t bins = std::min({nx, m, n}) / 2 + 1;
+  prepare_chirp(nx, bins);
+  std::fill(work_.begin(), work_.end(), 0.0);
+  for (std::size_t j = 0; j < nx; ++j) work_[j] = x[j] * chirp_[j];
+  complex_transform(work_, false);
+  for (std::size_t k = 0; k < work_.size(); ++k) work_[k] *= kernel_spectrum_[k];
+  complex_transform(work_, true);
+  bins_.resize(bins);
+  for (std::size_t k = 0; k < bins; ++k) bins_[k] = work_[k] * chirp_[k];
+  // resample_fourier's Nyquist-bin factors of both steps; the first step's
+  // output is real, so its DC and (even m) Nyquist bins have no imaginary part.
+  auto nyquist_factor = [&bins = bins_](std::size_t from, std::size_t to) {
+    const std::size_t common = std::min(from, to);
+    if (from != to && common % 2 == 0 && common / 2 < bins.size()) bins[common / 2] *= to < from ? 2.0 : 0.5;
+  };
+  nyquist_factor(nx, m);
+  bins_[0].imag(0.0);
+  if (m % 2 == 0 && m / 2 < bins) bins_[m / 2].imag(0.0);
+  nyquist_factor(m, n);
+  real_inverse(bins_, out);
+  const double scale = double(n) / double(nx);
+  for (double& v : out) v *= scale;
+}
+
+LagSearch::LagSearch(std::span<const double> reference, std::size_t waveform_length)
+    : reference_length_(reference.size()), waveform_length_(waveform_length) {
+  const std::size_t n = std::max(waveform_length, reference.size());
+  if (n == 0) return;
+  for (double v : reference) rr_ += v * v;
+  // Zero-padded to at least 2n - 1 so the circular correlation is the linear one.
+  size_ = 1;
+  while (size_ < 2 * n - 1) size_ *= 2;
+  padded_.assign(size_, 0.0);
+  std::copy(reference.begin(), reference.end(), padded_.begin());
+  reference_spectrum_ = real_forward(padded_);
+  spectrum_.resize(reference_spectrum_.size());
+  correlation_.resize(size_);
+}
+
+LagFit LagSearch::fit(std::span<const double> w) {
+  if (size_ == 0) return {};
+  double ww = 0;
+  for (double v : w) ww += v * v;
+  if (!(ww > 0) || !(rr_ > 0)) return {};
+  std::fill(padded_.begin(), padded_.end(), 0.0);
+  std::copy(w.begin(), w.end(), padded_.begin());
+  real_forward(padded_, spectrum_);
+  for (std::size_t k = 0; k < spectrum_.size(); ++k) spectrum_[k] *= std::conj(reference_spectrum_[k]);
+  real_inverse(spectrum_, correlation_);  // c[lag mod size] = sum w[n + lag] r[n]
+  LagFit best{0, -INFINITY};
+  const long span_w = static_cast<long>(waveform_length_), span_r = static_cast<long>(reference_length_);
+  const long size = static_cast<long>(size_);
+  for (long lag = -(span_r - 1); lag <= span_w - 1; ++lag) {
+    const double value = correlation_[static_cast<std::size_t>((lag + size) % size)];
+    if (value > best.correlation) best = {lag, value};
+  }
+  best.correlation /= std::sqrt(ww * rr_);
+  return best;
+}
+
+}  // namespace bcg::dsp::detail
