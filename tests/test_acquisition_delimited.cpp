@@ -359,3 +359,107 @@ TEST(Delimited, ReadingLeavesTheFileAsItWas) {
   EXPECT_TRUE(before == bcg::test::FileState(dir / "keep.csv"));
   EXPECT_EQ(fs::directory_iterator(dir.path())->path().filename(), "keep.csv");  // nothing written beside it
 }
+
+// A file of more than 1 MiB of rows is parsed in two halves at once; rows,
+// values and the lines errors name must be those of one pass. The lines are
+// counted here as the file is written.
+class LargeCsv {
+ public:
+  // 30,000 rows at 1 kHz, a comment or a blank line every 997 rows.
+  LargeCsv() {
+    text_ = "t,acc_y_V,pulse\n";
+    line_ = 1;
+    for (std::size_t i = 0; i < rows; ++i) {
+      if (i % 997 == 500) add_line(i % 2 ? "# marker" : "");
+      add_line(full(double(i) / 1000.0) + "," + full(sample_value(i, 0)) + "," + full(sample_value(i, 1)));
+      row_line_.push_back(line_);
+    }
+  }
+  static constexpr std::size_t rows = 30'000;
+  std::string text_;
+  std::vector<std::size_t> row_line_;  // the line of each row
+
+  // The text with rows replaced: {row index, new text of its line}.
+  std::string with_rows(const std::vector<std::pair<std::size_t, std::string>>& replacements) const {
+    std::string text = text_;
+    for (auto it = replacements.rbegin(); it != replacements.rend(); ++it) {  // later rows first
+      const std::size_t begin = offset_of_line(row_line_[it->first]);
+      text.replace(begin, text_.find('\n', begin) - begin, it->second);
+    }
+    return text;
+  }
+  std::string with_row(std::size_t i, const std::string& row) const { return with_rows({{i, row}}); }
+
+ private:
+  void add_line(const std::string& line) {
+    text_ += line + "\n";
+    ++line_;
+  }
+  std::size_t offset_of_line(std::size_t line) const {
+    std::size_t offset = 0;
+    for (std::size_t l = 1; l < line; ++l) offset = text_.find('\n', offset) + 1;
+    return offset;
+  }
+  std::size_t line_ = 0;
+};
+
+TEST(Delimited, ALargeFileReadsInTwoHalvesAsInOnePass) {
+  ScratchDir dir;
+  const LargeCsv csv;
+  ASSERT_GT(csv.text_.size(), std::size_t(1) << 20);
+  write_text(dir / "big.csv", csv.text_);
+  const auto rec = acq::read(dir / "big.csv");
+  ASSERT_EQ(rec.channels.size(), 2u);
+  EXPECT_NEAR(rec.channels[0].rate_hz, 1000.0, 1e-6);
+  for (std::size_t c = 0; c < 2; ++c) {
+    ASSERT_EQ(rec.channels[c].samples.size(), LargeCsv::rows);
+    for (std::size_t i = 0; i < LargeCsv::rows; ++i) ASSERT_EQ(rec.channels[c].samples[i], sample_value(i, c)) << i;
+  }
+}
+
+TEST(Delimited, ALargeFileNamesTheLineOfTheFirstBadRowInEitherHalf) {
+  ScratchDir dir;
+  const LargeCsv csv;
+  const std::size_t early = 1234, late = LargeCsv::rows - 1234;
+  const auto line = [&](std::size_t row) { return "big.csv:" + std::to_string(csv.row_line_[row]) + ":"; };
+  struct Case {
+    std::string text;
+    std::vector<std::string> parts;
+  };
+  const Case cases[] = {
+      {csv.with_row(late, "29.000,abc,1"), {line(late), "'abc'", "column 2"}},
+      {csv.with_row(late, "29.000,1"), {line(late), "2 fields"}},
+      {csv.with_row(early, "1.234,1,xyz"), {line(early), "'xyz'", "column 3"}},
+      {csv.with_row(late, ",1,2"), {line(late), "no time"}},
+      {csv.with_row(late, full((double(late) + 0.5) / 1000.0) + ",1,2"), {line(late), "1 %"}},
+      // Bad rows in both halves: the first one in the file is named.
+      {csv.with_rows({{early, "1.234,early,1"}, {late, "29.000,late,1"}}), {line(early), "'early'"}},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.parts.front() + " " + c.parts[1]);
+    write_text(dir / "big.csv", c.text);
+    const auto error = read_error(dir / "big.csv", {});
+    EXPECT_EQ(error.exit_code(), 1);
+    for (const auto& part : c.parts) expect_mentions(error.what(), {part});
+  }
+}
+
+TEST(Delimited, OnlyTheChannelsAskedForAreKeptAsTheFullReadHasThem) {
+  ScratchDir dir;
+  write_text(dir / "r.csv", "t,acc_y_V,pulse,resp\n0,1,10,100\n0.001,2,20,200\n0.002,3,30,300\n");
+  const auto all = acq::read(dir / "r.csv");
+  acq::ReadOptions options;
+  options.only_channels = {"resp", "acc_y", "3"};  // an alias, and "resp" twice (by index)
+  const auto some = acq::read(dir / "r.csv", options);
+  ASSERT_EQ(some.channels.size(), 2u);
+  EXPECT_EQ(some.channels[0].name, "acc_y_V");  // file order
+  EXPECT_EQ(some.channels[1].name, "resp");
+  EXPECT_EQ(some.channels[0].samples, all.channel("acc_y").samples);
+  EXPECT_EQ(some.channels[0].unit, "V");
+  EXPECT_EQ(some.channels[1].samples, (std::vector<double>{100, 200, 300}));
+  EXPECT_EQ(some.channels[1].rate_hz, all.channels[2].rate_hz);
+  options.only_channels = {"pulse", "nope"};
+  const auto error = read_error(dir / "r.csv", options);
+  EXPECT_EQ(error.exit_code(), 2);
+  expect_mentions(error.what(), {"no channel 'nope'", "1 'acc_y_V'", "3 'resp'"});
+}

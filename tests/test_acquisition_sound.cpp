@@ -167,6 +167,52 @@ TEST(SoundReader, Float32FourChannelsExactWithNamedUnits) {
   EXPECT_EQ(rec.channels[3].samples[1], 1.75);
 }
 
+// Only the channels asked for are decoded; they equal the full read's, in
+// file order, under the names the sidecar gives and with its scale applied.
+TEST(SoundReader, OnlyTheChannelsAskedForEqualTheFullReads) {
+  ScratchDir dir;
+  const auto x = test_signal(70'000, 4, 1000.0);  // more than one block of frames
+  for (const char* name : {"four.wav", "four.flac"}) {
+    SCOPED_TRACE(name);
+    const auto path = dir / name;
+    const bool flac = std::string(name).ends_with(".flac");
+    write_doubles(path, flac ? SF_FORMAT_FLAC | SF_FORMAT_PCM_24 : SF_FORMAT_WAV | SF_FORMAT_FLOAT, 4, 1000, x);
+    bcg::test::write_text(path.string() + ".json", R"({"channels": [{"name": "acc_x_V"}, {"name": "acc_y_V", "scale": 4},
+                                                                  {"name": "acc_z_V"}, {"name": "pulse", "unit": "V"}]})");
+    const auto all = acq::read(path);
+    acq::ReadOptions options;
+    options.only_channels = {"pulse", "acc_y", "4"};  // an alias; "pulse" twice
+    const auto some = acq::read(path, options);
+    ASSERT_EQ(some.channels.size(), 2u);
+    EXPECT_EQ(some.channels[0].name, "acc_y_V");
+    EXPECT_EQ(some.channels[1].name, "pulse");
+    for (std::size_t k = 0; k < 2; ++k) {
+      const auto& full = all.channel(some.channels[k].name);
+      EXPECT_EQ(some.channels[k].samples, full.samples);
+      EXPECT_EQ(some.channels[k].unit, full.unit);
+      EXPECT_EQ(some.channels[k].range_min, full.range_min);
+      EXPECT_EQ(some.channels[k].range_max, full.range_max);
+      EXPECT_EQ(some.channels[k].rate_hz, 1000.0);
+    }
+    // And both equal what was written (the scale of 4 on acc_y).
+    const double step = flac ? 2.0 / double(1 << 24) : 0.0;
+    ASSERT_EQ(some.channels[0].samples.size(), 70'000u);
+    for (std::size_t i = 0; i < 70'000; ++i) {
+      ASSERT_NEAR(some.channels[0].samples[i], 4 * (flac ? x[i * 4 + 1] : double(float(x[i * 4 + 1]))), 4 * step) << i;
+      ASSERT_NEAR(some.channels[1].samples[i], flac ? x[i * 4 + 3] : double(float(x[i * 4 + 3])), step) << i;
+    }
+    options.only_channels = {"acc_x", "channel_1"};  // the file's own names are replaced by the sidecar's
+    try {
+      (void)acq::read(path, options);
+      ADD_FAILURE() << "an unknown channel was accepted";
+    } catch (const bcg::Error& e) {
+      EXPECT_EQ(e.kind(), bcg::ErrorKind::usage);
+      EXPECT_NE(std::string(e.what()).find("no channel 'channel_1'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("4 'pulse'"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(SoundReader, Flac16And24WithinOneQuantisationStep) {
   ScratchDir dir;
   const auto x = test_signal(4096 * 3 + 17, 3, 1000.0);

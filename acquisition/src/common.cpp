@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <system_error>
@@ -68,7 +69,7 @@ void require_memory(std::uint64_t bytes, const std::string& where, const std::st
             "a recording that fits in memory (split it into shorter files, or raise ulimit -v)");
 }
 
-std::string load_file(const std::filesystem::path& path) {
+FileBytes load_file(const std::filesystem::path& path) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status))
@@ -77,51 +78,55 @@ std::string load_file(const std::filesystem::path& path) {
     fail_data(path.string(), "a directory", "a recording file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail_data(path.string(), "a file that cannot be opened for reading", "a readable recording");
-  std::string bytes;
+  FileBytes bytes;
   in.seekg(0, std::ios::end);
   const auto size = in.tellg();
   if (size > 0) {
     require_memory(std::uint64_t(size), path.string(), "reading its " + std::to_string(size) + " bytes");
-    bytes.resize(std::size_t(size));
+    bytes = FileBytes(std::size_t(size));
     in.seekg(0);
     in.read(bytes.data(), size);
-    bytes.resize(std::size_t(in.gcount()));  // the file may have shrunk meanwhile
+    bytes.set_size(std::size_t(in.gcount()));  // the file may have shrunk meanwhile
   } else {
     // Not seekable (a pipe): read to the end, checking the memory as it grows.
     in.clear();
     constexpr std::size_t chunk = std::size_t(1) << 24;
-    for (std::size_t got = 0; in; bytes.resize(got)) {
+    for (std::size_t got = 0; in; bytes.set_size(got)) {
       require_memory(got + chunk, path.string(), "reading more than " + std::to_string(got) + " bytes from a pipe");
-      bytes.resize(got + chunk);
+      bytes.grow(std::max(got + chunk, 2 * bytes.capacity()));
       in.read(bytes.data() + got, std::streamsize(chunk));
       got += std::size_t(in.gcount());
     }
   }
-  if (bytes.empty()) fail_data(path.string(), "an empty file", "a recording");
+  if (bytes.size() == 0) fail_data(path.string(), "an empty file", "a recording");
   return bytes;
 }
 
-double rate_from_times(const std::vector<double>& t, const std::filesystem::path& path,
-                       std::size_t first_line) {
+double median_step(const std::vector<double>& t) {
+  if (t.size() < 2) return 0.0;
+  const std::size_t n = t.size() - 1;
+  const auto steps = std::make_unique_for_overwrite<double[]>(n);
+  for (std::size_t i = 0; i < n; ++i) steps[i] = t[i + 1] - t[i];
+  std::nth_element(steps.get(), steps.get() + n / 2, steps.get() + n);
+  return steps[n / 2];
+}
+
+double rate_from_times(const std::vector<double>& t, const std::filesystem::path& path, std::size_t first_line,
+                       double step) {
   if (t.size() < 2)
     fail_data(where(path, first_line), std::to_string(t.size()) + " time value(s)",
               "at least two samples to give the rate");
-  std::vector<double> steps(t.size() - 1);
   for (std::size_t i = 0; i + 1 < t.size(); ++i) {
-    steps[i] = t[i + 1] - t[i];
-    if (!(steps[i] > 0))
+    if (!(t[i + 1] - t[i] > 0))
       fail_data(where(path, first_line + i + 1),
                 "time " + std::to_string(t[i + 1]) + " s after " + std::to_string(t[i]) + " s",
                 "times that increase");
   }
-  std::vector<double> sorted = steps;
-  auto mid = sorted.begin() + std::ptrdiff_t(sorted.size() / 2);
-  std::nth_element(sorted.begin(), mid, sorted.end());
-  const double step = *mid;
-  for (std::size_t i = 0; i < steps.size(); ++i) {
-    if (std::abs(steps[i] - step) > 0.01 * step) {
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) {
+    const double s = t[i + 1] - t[i];
+    if (std::abs(s - step) > 0.01 * step) {
       char found[160];
-      std::snprintf(found, sizeof found, "a time step of %.9g s (from %.9g s to %.9g s)", steps[i],
+      std::snprintf(found, sizeof found, "a time step of %.9g s (from %.9g s to %.9g s)", s,
                     t[i], t[i + 1]);
       char expected[160];
       std::snprintf(expected, sizeof expected,
@@ -133,6 +138,10 @@ double rate_from_times(const std::vector<double>& t, const std::filesystem::path
   return double(t.size() - 1) / (t.back() - t.front());
 }
 
+double rate_from_times(const std::vector<double>& t, const std::filesystem::path& path, std::size_t first_line) {
+  return rate_from_times(t, path, first_line, median_step(t));
+}
+
 void name_channel(Channel& channel, std::string_view name) {
   channel.name = std::string(name);
   auto [base, unit] = split_unit_suffix(name);
@@ -141,6 +150,13 @@ void name_channel(Channel& channel, std::string_view name) {
     if (std::find(channel.aliases.begin(), channel.aliases.end(), base) == channel.aliases.end())
       channel.aliases.push_back(base);
   }
+}
+
+std::vector<bool> selected_channels(const Recording& named, const ReadOptions& options) {
+  std::vector<bool> selected(named.channels.size(), options.only_channels.empty());
+  for (const auto& query : options.only_channels)
+    selected[std::size_t(&named.channel(query) - named.channels.data())] = true;
+  return selected;
 }
 
 void check_recording(const Recording& recording) {

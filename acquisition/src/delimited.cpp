@@ -6,7 +6,10 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <optional>
+#include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "readers.hpp"
@@ -132,15 +135,6 @@ void name_from_header(Channel& channel, const std::string& header) {
   name_channel(channel, header);
 }
 
-double median_step(const std::vector<double>& t) {
-  if (t.size() < 2) return 0.0;
-  std::vector<double> steps(t.size() - 1);
-  for (std::size_t i = 0; i + 1 < t.size(); ++i) steps[i] = t[i + 1] - t[i];
-  auto mid = steps.begin() + std::ptrdiff_t(steps.size() / 2);
-  std::nth_element(steps.begin(), mid, steps.end());
-  return *mid;
-}
-
 // Linear interpolation of every channel onto t0 + k (tn - t0) / (n - 1),
 // k = 0 .. n-1: the same number of samples at the mean rate.
 void resample_onto_regular_grid(const std::vector<double>& t, std::vector<std::vector<double>*> channels) {
@@ -187,10 +181,98 @@ double bare_time_unit(const std::string& time_unit) {
   return unit;
 }
 
+// Below this many bytes of rows one thread parses them all: a second would
+// cost more to start than it saves.
+constexpr std::size_t parallel_from_bytes = std::size_t(1) << 20;
+
+// What the header settles for every row.
+struct RowLayout {
+  const std::filesystem::path& path;
+  char delimiter;
+  bool decimal_comma;
+  bool trailing_delimiter;  // "a,b," : every row ends with the delimiter
+  std::size_t header_line;
+  const std::vector<std::string>& names;  // one per column
+};
+
+// Rows parsed into their columns, remembering each row's line.
+class RowParser {
+ public:
+  explicit RowParser(const RowLayout& layout) : layout_(layout), columns_(layout.names.size()) {}
+
+  void reserve(std::size_t rows) {
+    for (auto& column : columns_) {
+      column.reserve(rows);
+      prepare_fresh_memory(column);
+    }
+  }
+
+  // Throws the reader's error, naming line `number`, for a row that does not fit the header.
+  void parse(std::string_view line, std::size_t number) {
+    const std::size_t column_count = columns_.size();
+    split_fields(line, layout_.delimiter, fields_);
+    std::size_t count = fields_.size();
+    if (layout_.trailing_delimiter && count == column_count + 1 && trim(fields_.back()).empty()) --count;
+    if (count != column_count)
+      fail_data(where(layout_.path, number),
+                "a row of " + std::to_string(count) + " field" + (count == 1 ? "" : "s") + " (" +
+                    delimiter_name(layout_.delimiter) + "-separated)",
+                std::to_string(column_count) + " fields, as in the header row (line " +
+                    std::to_string(layout_.header_line) + ")");
+    for (std::size_t c = 0; c < column_count; ++c)
+      columns_[c].push_back(
+          sample_or_fail(fields_[c], layout_.decimal_comma, layout_.path, number, c + 1, layout_.names[c]));
+    note_line(number);
+  }
+
+  // The rows of `later`, whose line numbers count from `line_offset`, after these.
+  void append(RowParser&& later, std::size_t line_offset) {
+    for (std::size_t c = 0; c < columns_.size(); ++c)
+      columns_[c].insert(columns_[c].end(), later.columns_[c].begin(), later.columns_[c].end());
+    if (later.consecutive()) {
+      for (std::size_t i = 0; i < later.rows_; ++i) note_line(line_offset + later.first_line_ + i);
+    } else {
+      for (const std::size_t line : later.row_lines_) note_line(line_offset + line);
+    }
+  }
+
+  std::size_t rows() const { return rows_; }
+  bool consecutive() const { return row_lines_.empty(); }  ///< rows on consecutive lines
+  std::size_t line_of_row(std::size_t i) const { return consecutive() ? first_line_ + i : row_lines_[i]; }
+  std::vector<std::vector<double>>& columns() { return columns_; }
+
+ private:
+  void note_line(std::size_t number) {
+    if (rows_ == 0) {
+      first_line_ = number;
+    } else if (!row_lines_.empty() || number != first_line_ + rows_) {
+      if (row_lines_.empty())
+        for (std::size_t i = 0; i < rows_; ++i) row_lines_.push_back(first_line_ + i);
+      row_lines_.push_back(number);
+    }
+    ++rows_;
+  }
+
+  const RowLayout& layout_;
+  std::vector<std::vector<double>> columns_;
+  std::vector<std::string_view> fields_;
+  std::size_t rows_ = 0;
+  std::size_t first_line_ = 0;
+  std::vector<std::size_t> row_lines_;  // filled only once rows stop being consecutive lines
+};
+
+void parse_rows(RowParser& parser, TextLines& lines) {
+  for (std::string_view line; lines.next(line);) {
+    if (is_blank(line) || is_comment(line)) continue;
+    parser.parse(line, lines.number());
+  }
+}
+
 }  // namespace
 
 Recording read_delimited(const std::filesystem::path& path, const ReadOptions& options) {
-  const std::string bytes = load_file(path);
+  const FileBytes file = load_file(path);
+  const std::string_view bytes = file.view();
   require_text(bytes, path);
   const double bare_unit = bare_time_unit(options.time_unit);
 
@@ -275,49 +357,66 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     fail_data(where(path, header_line), "only a time column '" + names[time_column] + "'",
               "at least one signal column beside it");
 
-  // Parse every row in place into its column.
-  std::vector<std::vector<double>> columns(column_count);
-  if (!probe_rows.empty()) {
-    const double rows_estimate =
-        double(bytes.size() - std::min(bytes.size(), lines.offset())) / (double(probe_bytes) / double(probe_rows.size()));
-    const std::size_t reserve_rows = std::size_t(rows_estimate * 1.05) + 16;
+  // Parse every row in place into its column; a large file in two halves at once.
+  const RowLayout layout{path, delimiter, decimal_comma, trailing_delimiter, header_line, names};
+  RowParser parsed(layout);
+  const double bytes_per_row = probe_rows.empty() ? 0.0 : double(probe_bytes) / double(probe_rows.size());
+  const auto reserve_for = [&](RowParser& parser, std::size_t bytes_of_rows) {
+    if (!(bytes_per_row > 0)) return;
+    const std::size_t reserve_rows = std::size_t(double(bytes_of_rows) / bytes_per_row * 1.05) + 16;
     require_memory(std::uint64_t(reserve_rows) * column_count * sizeof(double), where(path),
                    "about " + std::to_string(reserve_rows) + " rows of " + std::to_string(column_count) + " columns");
-    for (auto& column : columns) column.reserve(reserve_rows);
-  }
-  std::size_t first_data_line = 0;
-  std::vector<std::size_t> row_lines;  // filled only once rows stop being consecutive lines
-  std::size_t rows = 0;
-  const auto parse_row = [&](std::string_view line, std::size_t number) {
-    split_fields(line, delimiter, fields);
-    std::size_t count = fields.size();
-    if (trailing_delimiter && count == column_count + 1 && trim(fields.back()).empty()) --count;
-    if (count != column_count)
-      fail_data(where(path, number),
-                "a row of " + std::to_string(count) + " field" + (count == 1 ? "" : "s") + " (" +
-                    delimiter_name(delimiter) + "-separated)",
-                std::to_string(column_count) + " fields, as in the header row (line " +
-                    std::to_string(header_line) + ")");
-    for (std::size_t c = 0; c < column_count; ++c)
-      columns[c].push_back(sample_or_fail(fields[c], decimal_comma, path, number, c + 1, names[c]));
-    if (rows == 0) {
-      first_data_line = number;
-    } else if (!row_lines.empty() || number != first_data_line + rows) {
-      if (row_lines.empty())
-        for (std::size_t i = 0; i < rows; ++i) row_lines.push_back(first_data_line + i);
-      row_lines.push_back(number);
-    }
-    ++rows;
+    parser.reserve(reserve_rows);
   };
-  if (headerless) parse_row(header, header_line);
-  for (std::string_view line; lines.next(line);) {
-    if (is_blank(line) || is_comment(line)) continue;
-    parse_row(line, lines.number());
+  const std::size_t bytes_of_rows = bytes.size() - std::min(bytes.size(), lines.offset());
+  reserve_for(parsed, bytes_of_rows);
+  if (headerless) parsed.parse(header, header_line);
+  if (bytes_of_rows >= parallel_from_bytes && std::thread::hardware_concurrency() >= 2) {
+    TextLines second_lines = lines.split_half();
+    RowParser second(layout);
+    reserve_for(second, second_lines.size() - second_lines.offset());
+    // The second half stops at its first bad row; once the first half is
+    // known good, that row is parsed again with its line number in the file.
+    std::optional<std::pair<std::string_view, std::size_t>> bad_row;
+    std::exception_ptr failure;
+    std::thread worker([&] {
+      try {
+        for (std::string_view line; second_lines.next(line);) {
+          if (is_blank(line) || is_comment(line)) continue;
+          try {
+            second.parse(line, second_lines.number());
+          } catch (const Error&) {
+            bad_row.emplace(line, second_lines.number());
+            return;
+          }
+        }
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    });
+    try {
+      parse_rows(parsed, lines);
+    } catch (...) {
+      worker.join();
+      throw;
+    }
+    worker.join();
+    if (bad_row) {
+      RowParser(layout).parse(bad_row->first, lines.number() + bad_row->second);
+      throw std::logic_error("a row refused in one pass and read in another");
+    }
+    if (failure) std::rethrow_exception(failure);
+    parsed.append(std::move(second), lines.number());
+  } else {
+    parse_rows(parsed, lines);
   }
+  const std::size_t rows = parsed.rows();
   if (rows == 0)
     fail_data(where(path, header_line), "a header row and no rows of samples",
               "at least one row of samples below the header");
-  const auto line_of_row = [&](std::size_t i) { return row_lines.empty() ? first_data_line + i : row_lines[i]; };
+  const std::size_t first_data_line = parsed.line_of_row(0);
+  const auto line_of_row = [&](std::size_t i) { return parsed.line_of_row(i); };
+  auto& columns = parsed.columns();
 
   Recording recording;
   recording.source = path;
@@ -366,15 +465,15 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
                            format_number("%.9g", rate) + " Hz";
     } else {
       try {
-        rate = rate_from_times(t, path, first_data_line);
+        rate = rate_from_times(t, path, first_data_line, step);
       } catch (const Error& e) {
         // rate_from_times numbers rows as consecutive lines; name the real one.
         const std::string_view at = e.where();
         std::size_t reported = 0;
         if (const auto colon = at.rfind(':'); colon != std::string_view::npos)
           std::from_chars(at.data() + colon + 1, at.data() + at.size(), reported);
-        if (row_lines.empty() || reported < first_data_line || reported - first_data_line >= rows) throw;
-        throw Error(e.kind(), where(path, row_lines[reported - first_data_line]), e.found(), e.expected());
+        if (parsed.consecutive() || reported < first_data_line || reported - first_data_line >= rows) throw;
+        throw Error(e.kind(), where(path, line_of_row(reported - first_data_line)), e.found(), e.expected());
       }
     }
     other["time column"] = "'" + time_name + "' in " + time_unit_name(time_unit) +

@@ -152,7 +152,8 @@ class LabChartReader {
       : path_(path), options_(options) {}
 
   Recording read() {
-    const std::string bytes = load_file(path_);
+    const FileBytes file = load_file(path_);
+    const std::string_view bytes = file.view();
     require_text(bytes, path_);
     TextLines lines(bytes);
     std::size_t header_lines = 0;
@@ -236,7 +237,10 @@ class LabChartReader {
       const std::size_t reserve_rows = std::size_t(rows * 1.05) + 16;
       require_memory(std::uint64_t(reserve_rows) * count * sizeof(double), where(path_),
                      "about " + std::to_string(reserve_rows) + " rows of " + std::to_string(count) + " channels");
-      for (auto& c : channels_) c.samples.reserve(reserve_rows);
+      for (auto& c : channels_) {
+        c.samples.reserve(reserve_rows);
+        prepare_fresh_memory(c.samples);
+      }
     } else {
       for (auto& c : channels_) c.block_starts.push_back(c.samples.size());
     }

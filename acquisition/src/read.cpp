@@ -97,6 +97,13 @@ Recording read(const std::filesystem::path& path, const ReadOptions& options) {
   }
   recording.source = path;
   detail::apply_sidecar(recording, path, options);
+  if (!options.only_channels.empty()) {
+    const std::vector<bool> selected = detail::selected_channels(recording, options);
+    std::vector<Channel> kept;
+    for (std::size_t c = 0; c < recording.channels.size(); ++c)
+      if (selected[c]) kept.push_back(std::move(recording.channels[c]));
+    recording.channels = std::move(kept);
+  }
   detail::check_recording(recording);
   return recording;
 }

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -30,9 +31,44 @@ void apply_sidecar(Recording& recording, const std::filesystem::path& path, cons
 /// True when the first bytes of a text file are a LabChart text export's header.
 bool looks_like_labchart_text(std::string_view head);
 
+/// Advises the kernel that `bytes` from `data` are about to be written for the
+/// first time: 2 MiB pages where Linux allows, faulted in with one call. On a
+/// virtual machine a fault every 4 KiB of fresh memory costs more than the
+/// parsing or decoding that fills it. Hints only: nothing changes where refused.
+void prepare_fresh_memory(void* data, std::size_t bytes);
+
+/// The same for the capacity a sample vector has reserved.
+inline void prepare_fresh_memory(std::vector<double>& samples) {
+  prepare_fresh_memory(samples.data(), samples.capacity() * sizeof(double));
+}
+
+/// A file's bytes in memory that is neither zero-filled first nor kept by
+/// the heap after use (large buffers are mapped on their own, in huge pages).
+class FileBytes {
+ public:
+  FileBytes() : data_(nullptr, Release{0}) {}
+  explicit FileBytes(std::size_t capacity);
+  char* data() { return data_.get(); }
+  std::size_t size() const { return size_; }
+  std::size_t capacity() const { return capacity_; }
+  std::string_view view() const { return {data_.get(), size_}; }
+  void set_size(std::size_t size) { size_ = size; }  ///< at most capacity()
+  /// At least `capacity` bytes, the first size() kept.
+  void grow(std::size_t capacity);
+
+ private:
+  struct Release {
+    std::size_t mapped_bytes;  ///< 0: from new[]
+    void operator()(char* data) const;
+  };
+  using Storage = std::unique_ptr<char, Release>;
+  Storage data_;
+  std::size_t size_ = 0, capacity_ = 0;
+};
+
 /// The whole file as bytes. Throws for a missing, unreadable or empty file, a
 /// directory, or a file larger than the memory this process may use.
-std::string load_file(const std::filesystem::path& path);
+FileBytes load_file(const std::filesystem::path& path);
 
 /// The most channels a recording may have: libsndfile's own limit. A header
 /// of more columns is refused before anything is set up for them.
@@ -55,10 +91,22 @@ std::string where(const std::filesystem::path& path, std::size_t line = 0);
 /// more than 1 % (a gap or jitter); `first_line` numbers the first time's line.
 double rate_from_times(const std::vector<double>& times_s, const std::filesystem::path& path,
                        std::size_t first_line);
+/// The same with the median step already known.
+double rate_from_times(const std::vector<double>& times_s, const std::filesystem::path& path,
+                       std::size_t first_line, double median_step);
+
+/// The median of the steps between consecutive times (the upper one of an
+/// even count); 0 for fewer than two times.
+double median_step(const std::vector<double>& times);
 
 /// Gives the channel the alias its unit suffix implies, and that unit when the
 /// channel has none yet.
 void name_channel(Channel& channel, std::string_view name);
+
+/// Which channels of `named` (its names final; samples not needed) the
+/// ReadOptions::only_channels ask for: all when none are named. Throws
+/// Recording::channel()'s usage Error for a name no channel answers to.
+std::vector<bool> selected_channels(const Recording& named, const ReadOptions& options);
 
 /// Checks what every reader must deliver: at least one channel, each with
 /// samples, a positive finite rate and a unique name. Throws otherwise.

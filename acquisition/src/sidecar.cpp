@@ -36,7 +36,7 @@ std::string describe(const json& value) {
 }
 
 // 1-based line and column of a byte offset, for a JSON syntax error.
-std::string line_and_column(const std::string& text, std::size_t byte) {
+std::string line_and_column(std::string_view text, std::size_t byte) {
   std::size_t line = 1, column = 1;
   for (std::size_t i = 0; i < byte && i < text.size(); ++i) {
     if (text[i] == '\n') ++line, column = 1;
@@ -129,7 +129,8 @@ void apply_sidecar(Recording& recording, const std::filesystem::path& path, cons
   const auto sidecar = sidecar_path(path);
   std::error_code ec;
   if (!std::filesystem::is_regular_file(sidecar, ec)) return;
-  const std::string text = load_file(sidecar);
+  const FileBytes bytes = load_file(sidecar);
+  const std::string_view text = bytes.view();
   const std::string file = sidecar.string();
   json root;
   try {

@@ -1,6 +1,7 @@
 // WAV, FLAC and the other formats libsndfile reads.
 //
-// Samples come as double through sf_readf_double. For integer encodings
+// Samples come as double through sf_readf_double (float files as float,
+// widened exactly). For integer encodings
 // (PCM, u-law, A-law, ADPCM, FLAC, ALAC) libsndfile divides by the full-scale
 // code, so samples lie in [-1, 1) and the unit is unknown unless a --channels
 // name carries one; full scale is then stated as the channel's range so that
@@ -14,9 +15,6 @@
 // part as if it were the whole would be silent data loss, and the message
 // names both counts so the user can decide to repair the header knowingly.
 #include <sndfile.h>
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 #include <algorithm>
 #include <array>
@@ -210,31 +208,46 @@ void read_metadata(SNDFILE* file, int format, Metadata& metadata) {
     metadata.other["sample_scale"] = "integer codes divided by full scale: samples in [-1, 1)";
 }
 
-// A long recording's sample vectors are written once, front to back, into
-// fresh memory, and the page faults of that first touch cost more than the
-// decoding (a fault every 4 KiB is slow on a virtual machine). Where Linux
-// allows, ask for 2 MiB pages and fault the reserved range in with one call.
-// Hints only: an older kernel refuses them and nothing changes.
-void prepare_fresh_memory(const std::vector<double>& samples) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  const std::size_t bytes = samples.capacity() * sizeof(double);
-  if (bytes < (std::size_t(1) << 20)) return;  // not worth the calls
-  const auto first = reinterpret_cast<std::uintptr_t>(samples.data());
-  const auto inner = [&](std::uintptr_t alignment, int advice) {
-    const std::uintptr_t begin = (first + alignment - 1) & ~(alignment - 1);
-    const std::uintptr_t end = (first + bytes) & ~(alignment - 1);
-    if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, advice);
-  };
-  inner(std::uintptr_t(2) << 20, MADV_HUGEPAGE);
-#if defined(MADV_POPULATE_WRITE)
-  inner(std::uintptr_t(4096), MADV_POPULATE_WRITE);
-#endif
-#else
-  (void)samples;
-#endif
-}
-
 std::string frames_text(std::uint64_t frames) { return std::to_string(frames) + " frames"; }
+
+// A channel to decode and the vector its samples go to.
+struct KeptChannel {
+  std::size_t index;  // in the file's frames
+  std::vector<double>* samples;
+};
+
+// Decodes every frame in blocks of about 64 k samples (large enough to
+// amortise the calls, small enough to stay in cache while deinterleaving),
+// appending the kept channels' samples; the others are dropped block by
+// block. Returns the frames decoded.
+template <typename Sample>
+std::size_t decode_frames(SNDFILE* file, sf_count_t (*read_frames)(SNDFILE*, Sample*, sf_count_t),
+                          std::size_t channels, const std::vector<KeptChannel>& kept,
+                          const std::filesystem::path& path) {
+  const std::size_t chunk_frames = std::max<std::size_t>(1, (std::size_t(1) << 16) / channels);
+  std::vector<Sample> interleaved(chunk_frames * channels);
+  std::size_t frames_read = 0;
+  for (;;) {
+    const sf_count_t got = read_frames(file, interleaved.data(), sf_count_t(chunk_frames));
+    if (got <= 0) break;
+    const auto n = std::size_t(got);
+    // A compressed file may decode to far more than its size: check each
+    // growth of the sample vectors (they double) against the memory left.
+    if (!kept.empty() && frames_read + n > kept.front().samples->capacity())
+      require_memory(2 * (frames_read + n) * kept.size() * sizeof(double),
+                     path.string() + " (after frame " + std::to_string(frames_read) + ")",
+                     "decoding more than " + frames_text(frames_read) + " of " + std::to_string(kept.size()) +
+                         " channels");
+    for (const auto& k : kept) {
+      k.samples->resize(frames_read + n);
+      double* out = k.samples->data() + frames_read;
+      const Sample* in = interleaved.data() + k.index;
+      for (std::size_t i = 0; i < n; ++i) out[i] = double(in[i * channels]);
+    }
+    frames_read += n;
+  }
+  return frames_read;
+}
 
 }  // namespace
 
@@ -273,44 +286,40 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
   const std::uint64_t frames_file_can_hold = file_size / (channels * std::max(1u, sample_bytes));
   const std::uint64_t reserve_frames = std::min(claimed_frames, frames_file_can_hold);
 
-  require_memory(reserve_frames * channels * sizeof(double), path.string(),
-                 "holding " + frames_text(reserve_frames) + " of " + std::to_string(channels) + " channels");
   Recording recording;
   recording.format = format_label(info.format);
   recording.channels.resize(channels);
   for (std::size_t c = 0; c < channels; ++c) {
     auto& channel = recording.channels[c];
     channel.rate_hz = double(info.samplerate);
-    channel.samples.reserve(std::size_t(reserve_frames));
-    prepare_fresh_memory(channel.samples);
     if (is_integer_encoding(info.format)) channel.range_min = -1.0, channel.range_max = 1.0;
     name_channel(channel, options.channel_names.empty() ? "channel_" + std::to_string(c + 1)
                                                         : options.channel_names[c]);
   }
-
-  // Chunks of about 64 k samples: large enough to amortise the calls, small
-  // enough to stay in cache while deinterleaving.
-  const std::size_t chunk_frames = std::max<std::size_t>(1, (std::size_t(1) << 16) / channels);
-  std::vector<double> interleaved(chunk_frames * channels);
-  std::size_t frames_read = 0;
-  for (;;) {
-    const sf_count_t got = sf_readf_double(file.get(), interleaved.data(), sf_count_t(chunk_frames));
-    if (got <= 0) break;
-    const auto n = std::size_t(got);
-    // A compressed file may decode to far more than its size: check each
-    // growth of the sample vectors (they double) against the memory left.
-    if (frames_read + n > recording.channels.front().samples.capacity())
-      require_memory(2 * (frames_read + n) * channels * sizeof(double), path.string() + " (after frame " + std::to_string(frames_read) + ")",
-                     "decoding more than " + frames_text(frames_read) + " of " + std::to_string(channels) + " channels");
-    for (std::size_t c = 0; c < channels; ++c) {
-      auto& samples = recording.channels[c].samples;
-      samples.resize(frames_read + n);
-      double* out = samples.data() + frames_read;
-      const double* in = interleaved.data() + c;
-      for (std::size_t i = 0; i < n; ++i) out[i] = in[i * channels];
-    }
-    frames_read += n;
+  // The channels asked for, by the names they will have once the sidecar is applied.
+  std::vector<bool> wanted(channels, true);
+  if (!options.only_channels.empty()) {
+    Recording named;
+    named.source = path;
+    named.channels = recording.channels;
+    apply_sidecar(named, path, options);
+    wanted = selected_channels(named, options);
   }
+  std::vector<KeptChannel> kept;
+  for (std::size_t c = 0; c < channels; ++c)
+    if (wanted[c]) kept.push_back({c, &recording.channels[c].samples});
+
+  require_memory(reserve_frames * kept.size() * sizeof(double), path.string(),
+                 "holding " + frames_text(reserve_frames) + " of " + std::to_string(kept.size()) + " channels");
+  for (const auto& k : kept) {
+    k.samples->reserve(std::size_t(reserve_frames));
+    prepare_fresh_memory(*k.samples);
+  }
+  // Float files are read as stored and widened here, exactly as libsndfile
+  // would, without its pass through a double buffer.
+  const std::size_t frames_read = (info.format & SF_FORMAT_SUBMASK) == SF_FORMAT_FLOAT
+                                      ? decode_frames<float>(file.get(), sf_readf_float, channels, kept, path)
+                                      : decode_frames<double>(file.get(), sf_readf_double, channels, kept, path);
   const int error = sf_error(file.get());
 
   const bool data_cut_short = claim && claim->offset + claim->bytes > file_size;

@@ -35,6 +35,22 @@ bool TextLines::next(std::string_view& line) {
   return true;
 }
 
+TextLines TextLines::split_half() {
+  TextLines rest = *this;
+  rest.number_ = 0;
+  const std::size_t middle = offset_ + (text_.size() - offset_) / 2;
+  const void* found = middle < text_.size() ? std::memchr(text_.data() + middle, end_of_line_, text_.size() - middle)
+                                            : nullptr;
+  if (!found) {
+    rest.offset_ = text_.size();
+    return rest;
+  }
+  const auto cut = std::size_t(static_cast<const char*>(found) - text_.data()) + 1;
+  rest.offset_ = cut;
+  text_ = text_.substr(0, cut);
+  return rest;
+}
+
 void require_text(std::string_view bytes, const std::filesystem::path& path) {
   if (bytes.substr(0, 2) == "\xFF\xFE" || bytes.substr(0, 2) == "\xFE\xFF")
     fail_data(where(path, 1), "UTF-16 text (a byte-order mark FF FE or FE FF)",

@@ -22,6 +22,11 @@ class TextLines {
   std::size_t number() const { return number_; }   ///< of the line next() gave last
   std::size_t offset() const { return offset_; }   ///< bytes before the next line
   std::size_t size() const { return text_.size(); }
+  /// Splits the lines still to come at the first line end after their middle:
+  /// this one keeps the lines before it, the one returned reads the rest and
+  /// numbers them from 1 (add this one's last number() for the file's). Empty
+  /// when there is no line end to split at.
+  TextLines split_half();
 
  private:
   std::string_view text_;

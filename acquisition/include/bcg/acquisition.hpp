@@ -91,6 +91,12 @@ struct ReadOptions {
   /// refused; with this set, every channel is interpolated linearly onto a
   /// regular grid at the mean rate instead (--resample-irregular).
   bool resample_irregular = false;
+  /// Only these channels, by name, alias or 1-based index as
+  /// Recording::channel() finds them (the names a sidecar gives count), kept
+  /// in file order; empty: all. The others are never held as samples: a sound
+  /// file is decoded in blocks, so memory holds the chosen channels only. A
+  /// name no channel answers to is Recording::channel()'s usage Error.
+  std::vector<std::string> only_channels;
 };
 
 /// Reads `path` with the reader its content (then its extension) calls for.
