@@ -138,36 +138,61 @@ std::vector<double> residual(const CompiledCircuit& c, std::uint32_t open_valves
   return r;
 }
 
+void ModeSystem::Rows::multiply(const double* x, double* out) const {
+  for (std::size_t i = 0; i + 1 < row_start.size(); ++i) {
+    double sum = 0.0;
+    for (std::uint32_t k = row_start[i]; k < row_start[i + 1]; ++k) sum += values[k] * x[columns[k]];
+    out[i] = sum;
+  }
+}
+
+namespace {
+
+// out += a (M x) for the entries of M; out += a v for a vector's non-zeros (x = nullptr).
+void add_scaled(const std::vector<ModeSystem::Entry>& entries, double a, const double* x, double* out) {
+  for (const auto& e : entries) out[e.row] += a * (x ? e.value * x[e.col] : e.value);
+}
+
+}  // namespace
+
 void ModeSystem::derivative(std::span<const double> activations, const double* y, double* yp) const {
-  for (std::size_t i = 0; i < size; ++i) yp[i] = 0.0;
-  for (const auto& e : G0) yp[e.row] += e.value * y[e.col];
+  G0.multiply(y, yp);
   for (std::size_t c = 0; c < G.size(); ++c) {
     const double a = activations[c];
     if (a == 0.0) continue;
-    for (const auto& e : G[c]) yp[e.row] += a * e.value * y[e.col];
-    const auto& hc = h[c];
-    for (std::size_t i = 0; i < hc.size(); ++i) yp[i] += a * hc[i];
+    add_scaled(G[c], a, y, yp);
+    add_scaled(h[c], a, nullptr, yp);
   }
 }
 
 void ModeSystem::time_derivative(std::span<const double> rates, const double* y, double* out) const {
-  const std::size_t n = size;
-  for (std::size_t i = 0; i < n; ++i) out[i] = 0.0;
+  for (std::size_t i = 0; i < size; ++i) out[i] = 0.0;
   for (std::size_t c = 0; c < G.size(); ++c) {
     const double da = rates[c];
     if (da == 0.0) continue;
-    for (const auto& e : G[c]) out[e.row] += da * e.value * y[e.col];
-    for (std::size_t i = 0; i < n; ++i) out[i] += da * h[c][i];
+    add_scaled(G[c], da, y, out);
+    add_scaled(h[c], da, nullptr, out);
   }
 }
 
 void ModeSystem::jacobian(std::span<const double> activations, double* column_major, std::size_t n) const {
   for (std::size_t i = 0; i < n * n; ++i) column_major[i] = 0.0;
-  for (const auto& e : G0) column_major[e.col * n + e.row] += e.value;
+  for (std::size_t i = 0; i + 1 < G0.row_start.size(); ++i)
+    for (std::uint32_t k = G0.row_start[i]; k < G0.row_start[i + 1]; ++k) column_major[G0.columns[k] * n + i] += G0.values[k];
   for (std::size_t c = 0; c < G.size(); ++c) {
     const double a = activations[c];
     if (a == 0.0) continue;
     for (const auto& e : G[c]) column_major[e.col * n + e.row] += a * e.value;
+  }
+}
+
+void ModeSystem::valve_drives(std::span<const double> activations, const double* y, double* out) const {
+  D0.multiply(y, out);
+  for (std::size_t c = 0; c < D.size(); ++c) {
+    const double a = activations[c];
+    if (a == 0.0) continue;
+    add_scaled(D[c], a, y, out);
+    add_scaled(d[c], a, nullptr, out);
   }
 }
 
@@ -188,21 +213,63 @@ const ModeSystem& ModeCache::get(std::uint32_t open_valves) {
   if (!lu.isInvertible())
     fail_data("circuit", "a mass matrix M that is singular in one valve configuration",
               "every node and inductor to have its own derivative");
-  auto sparse = [](const Eigen::MatrixXd& m) {
-    std::vector<ModeSystem::Entry> entries;
+  auto entries = [](const Eigen::MatrixXd& m) {
+    std::vector<ModeSystem::Entry> list;
     for (Eigen::Index i = 0; i < m.rows(); ++i)
       for (Eigen::Index j = 0; j < m.cols(); ++j)
-        if (m(i, j) != 0.0)
-          entries.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), m(i, j)});
-    return entries;
+        if (m(i, j) != 0.0) list.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), m(i, j)});
+    return list;
+  };
+  auto rows = [&](const Eigen::MatrixXd& m) {
+    ModeSystem::Rows r;
+    r.row_start.push_back(0);
+    for (const auto& e : entries(m)) {
+      while (r.row_start.size() <= e.row) r.row_start.push_back(static_cast<std::uint32_t>(r.columns.size()));
+      r.columns.push_back(e.col);
+      r.values.push_back(e.value);
+    }
+    while (r.row_start.size() <= static_cast<std::size_t>(m.rows()))
+      r.row_start.push_back(static_cast<std::uint32_t>(r.columns.size()));
+    return r;
+  };
+  // Pressure of node k: elastic y_k + viscous y'_k (+ a_c (ES y_k + U0) in a chamber).
+  // A valve's drive is the difference of two of them, with y' = G y + h substituted.
+  const auto valves = static_cast<Eigen::Index>(c.valves.size());
+  auto drive_rows = [&](const Eigen::MatrixXd& G, int chamber) {
+    Eigen::MatrixXd D = Eigen::MatrixXd::Zero(valves, n);
+    for (Eigen::Index v = 0; v < valves; ++v) {
+      const auto& branch = c.branches[c.valves[static_cast<std::size_t>(v)]];
+      for (const auto& [node, sign] : {std::pair{branch.from, 1.0}, std::pair{branch.to, -1.0}}) {
+        const auto& values = c.nodes[node];
+        const auto k = static_cast<Eigen::Index>(node);
+        if (chamber < 0) D(v, k) += sign * values.elastic;
+        else if (values.chamber == chamber) D(v, k) += sign * values.elastic_active;
+        if (values.viscous != 0.0) D.row(v) += sign * values.viscous * G.row(k);
+      }
+    }
+    return D;
   };
   auto mode = std::make_unique<ModeSystem>();
   mode->size = c.state_size;
-  mode->G0 = sparse(lu.solve(A[0]));
+  const Eigen::MatrixXd G0 = lu.solve(A[0]);
+  mode->G0 = rows(G0);
+  mode->D0 = rows(drive_rows(G0, -1));
   for (std::size_t k = 0; k < chambers; ++k) {
-    mode->G.push_back(sparse(lu.solve(A[k + 1])));
+    const Eigen::MatrixXd Gk = lu.solve(A[k + 1]);
     const Eigen::VectorXd hk = lu.solve(b[k]);
-    mode->h.emplace_back(hk.data(), hk.data() + n);
+    mode->G.push_back(entries(Gk));
+    mode->h.push_back(entries(hk));
+    mode->D.push_back(entries(drive_rows(Gk, static_cast<int>(k))));
+    Eigen::VectorXd dk = Eigen::VectorXd::Zero(valves);
+    for (Eigen::Index v = 0; v < valves; ++v) {
+      const auto& branch = c.branches[c.valves[static_cast<std::size_t>(v)]];
+      for (const auto& [node, sign] : {std::pair{branch.from, 1.0}, std::pair{branch.to, -1.0}}) {
+        const auto& values = c.nodes[node];
+        if (values.chamber == static_cast<int>(k)) dk(v) += sign * values.source_active;
+        dk(v) += sign * values.viscous * hk(static_cast<Eigen::Index>(node));
+      }
+    }
+    mode->d.push_back(entries(dk));
   }
   return *modes_.emplace(open_valves, std::move(mode)).first->second;
 }

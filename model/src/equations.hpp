@@ -79,18 +79,31 @@ std::vector<double> residual(const CompiledCircuit& c, std::uint32_t open_valves
                              std::span<const double> activations, std::span<const double> y,
                              std::span<const double> yp);
 
-/// y' = (G0 + sum_c a_c G_c) y + sum_c a_c h_c for one valve configuration.
+/// y' = (G0 + sum_c a_c G_c) y + sum_c a_c h_c for one valve configuration,
+/// and each valve's drive P_from - P_to = (D0 + sum_c a_c D_c) y + sum_c a_c d_c
+/// (the root functions). Sparse: G0 has about three entries per row.
 struct ModeSystem {
   struct Entry { std::uint32_t row, col; double value; };
+  /// A sparse matrix by rows: row i is entries [row_start[i], row_start[i + 1]).
+  struct Rows {
+    std::vector<std::uint32_t> row_start, columns;
+    std::vector<double> values;
+    /// out = M x (out has one element per row).
+    void multiply(const double* x, double* out) const;
+  };
   std::size_t size = 0;                     ///< state size
-  std::vector<Entry> G0;
+  Rows G0;
   std::vector<std::vector<Entry>> G;        ///< per chamber
-  std::vector<std::vector<double>> h;       ///< per chamber, dense
+  std::vector<std::vector<Entry>> h;        ///< per chamber, non-zeros (col = 0)
+  Rows D0;                                  ///< one row per valve
+  std::vector<std::vector<Entry>> D, d;     ///< per chamber (d: col = 0)
   void derivative(std::span<const double> activations, const double* y, double* yp) const;
   /// d(y')/dt at fixed y: sum_c (da_c/dt) (G_c y + h_c).
   void time_derivative(std::span<const double> activation_rates, const double* y, double* out) const;
   /// Jacobian into a column-major dense n x n array (zeroed first).
   void jacobian(std::span<const double> activations, double* column_major, std::size_t n) const;
+  /// Every valve's drive P_from - P_to at y (positive: it would conduct).
+  void valve_drives(std::span<const double> activations, const double* y, double* out) const;
 };
 
 /// Solves each valve configuration once, on first use.

@@ -40,11 +40,9 @@ struct Problem {
   double cycle_start = 0;
   bool systolic = true;
   std::vector<double> activations, activation_rates;
-  std::vector<double> scratch_yp, scratch_p;
 
   explicit Problem(const CompiledCircuit& c)
-      : circuit(c), modes(c), activations(c.chambers.size()), activation_rates(c.chambers.size()),
-        scratch_yp(c.state_size), scratch_p(c.nodes.size()) {}
+      : circuit(c), modes(c), activations(c.chambers.size()), activation_rates(c.chambers.size()) {}
 
   // The activations at t. CVODE evaluates the right-hand side, the Jacobian
   // and the roots several times at one t: the tanh are computed once.
@@ -77,14 +75,7 @@ struct Problem {
   }
 
   // P_from - P_to of every valve in the current mode: positive means "wants to conduct".
-  void valve_drives(const double* y, double* out) {
-    mode->derivative(activations, y, scratch_yp.data());
-    detail::pressures(circuit, activations, y, scratch_yp.data(), scratch_p.data());
-    for (std::size_t v = 0; v < circuit.valves.size(); ++v) {
-      const auto& b = circuit.branches[circuit.valves[v]];
-      out[v] = scratch_p[b.from] - scratch_p[b.to];
-    }
-  }
+  void valve_drives(const double* y, double* out) { mode->valve_drives(activations, y, out); }
 
   // The valve states consistent at (t, y): each valve conducts iff its drive is
   // positive in the resulting configuration; `forced` valves keep their state.
@@ -315,7 +306,7 @@ class Recorder {
     mode.derivative(problem.activations, yp_.data(), ypp_.data());
     for (std::size_t c = 0; c < problem.activations.size(); ++c)  // remove h (not multiplied by y')
       if (problem.activations[c] != 0.0)
-        for (std::size_t k = 0; k < ypp_.size(); ++k) ypp_[k] -= problem.activations[c] * mode.h[c][k];
+        for (const auto& e : mode.h[c]) ypp_[e.row] -= problem.activations[c] * e.value;
     mode.time_derivative(problem.activation_rates, y, ft_.data());
     detail::pressures(c_, problem.activations, y, yp_.data(), p_.data());
     detail::flows(c_, problem.open_valves, y, p_.data(), q_.data());
