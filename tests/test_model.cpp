@@ -288,6 +288,45 @@ TEST(ModelSolver, SteadyRunIsPeriodic) {
   EXPECT_EQ(sim.time_s.size(), static_cast<std::size_t>(sim.metrics.cycles) * 800 + 1);
 }
 
+// A study keeps only the last cycle: its samples, derivatives and metrics must
+// be those of the full record's last cycle, bit for bit.
+void expect_last_cycle_equal(const Simulation& full, const Simulation& last) {
+  const auto a = full.last_cycle(), b = last.last_cycle();
+  ASSERT_EQ(a.count, b.count);
+  EXPECT_EQ(b.first, 2u);  // two samples before it, for the central differences
+  EXPECT_EQ(last.time_s.size(), b.first + b.count + 1);
+  auto same = [&](const std::vector<double>& x, const std::vector<double>& y, const char* what) {
+    for (std::size_t i = 0; i <= a.count; ++i) ASSERT_EQ(x[a.first + i], y[b.first + i]) << what << " sample " << i;
+  };
+  same(full.time_s, last.time_s, "t");
+  for (std::size_t k = 0; k < full.volume_ml.size(); ++k) {
+    same(full.volume_ml[k], last.volume_ml[k], "V");
+    same(full.pressure_mmHg[k], last.pressure_mmHg[k], "P");
+  }
+  for (std::size_t b2 = 0; b2 < full.flow_ml_s.size(); ++b2) same(full.flow_ml_s[b2], last.flow_ml_s[b2], "Q");
+  same(full.fD_g_cm, last.fD_g_cm, "fD");
+  same(full.fV_g_cm_s, last.fV_g_cm_s, "fV");
+  same(full.fA_dyne, last.fA_dyne, "fA");
+  same(full.fA_exact_dyne, last.fA_exact_dyne, "fA exact");
+  EXPECT_EQ(full.metrics.left.SV, last.metrics.left.SV);
+  EXPECT_EQ(full.metrics.right.EDP, last.metrics.right.EDP);
+  EXPECT_EQ(full.metrics.aortic_mean, last.metrics.aortic_mean);
+  EXPECT_EQ(full.metrics.cycles, last.metrics.cycles);
+}
+
+TEST(ModelSolver, KeepingOnlyTheLastCycleKeepsItsNumbers) {
+  for (bool steady : {false, true}) {
+    SimulationConfig config;
+    config.steady = steady;
+    config.cycles = 5;
+    const Simulation full = simulate(default_circuit(), default_circuit().parameters, config);
+    config.keep_only_last_cycle = true;
+    const Simulation last = simulate(default_circuit(), default_circuit().parameters, config);
+    SCOPED_TRACE(steady ? "steady" : "5 cycles");
+    expect_last_cycle_equal(full, last);
+  }
+}
+
 // Physiological aortic pressure (the paper's Fig. 2 ascending aorta, about 130/73 mmHg).
 TEST(ModelPressure, AorticPressureIsPhysiological) {
   const Metrics& m = baseline().metrics;

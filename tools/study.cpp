@@ -105,7 +105,9 @@ RunResult evaluate_run(const Study& study, std::span<const double> values) {
     model::Parameters p = study.base;
     for (std::size_t i = 0; i < study.names.size(); ++i) p.set(study.names[i], values[i]);
     study.circuit.validate(p);
-    return {true, simulation_features(model::simulate(study.circuit, p, study.simulation)), {}};
+    model::SimulationConfig config = study.simulation;
+    config.keep_only_last_cycle = true;  // the features are the last cycle's
+    return {true, simulation_features(model::simulate(study.circuit, p, config)), {}};
   } catch (const std::exception& e) {
     return {false, {}, e.what()};
   }

@@ -73,11 +73,21 @@ double activation(double phase_s, double q, const CompiledCircuit& c) {
   return 0.5 * (std::tanh(q * (phase_s - c.rise)) - std::tanh(q * (phase_s - c.fall)));
 }
 
-double activation_rate_of_change(double phase_s, double q, const CompiledCircuit& c) {
-  if (phase_s >= c.systole) return 0.0;
+void activation_and_rate(double phase_s, double q, const CompiledCircuit& c, double& a, double& rate) {
+  if (phase_s >= c.systole) {
+    a = rate = 0.0;
+    return;
+  }
   const double ta = std::tanh(q * (phase_s - c.rise));
   const double tb = std::tanh(q * (phase_s - c.fall));
-  return 0.5 * q * ((1.0 - ta * ta) - (1.0 - tb * tb));
+  a = 0.5 * (ta - tb);
+  rate = 0.5 * q * ((1.0 - ta * ta) - (1.0 - tb * tb));
+}
+
+double activation_rate_of_change(double phase_s, double q, const CompiledCircuit& c) {
+  double a = 0, rate = 0;
+  activation_and_rate(phase_s, q, c, a, rate);
+  return rate;
 }
 
 namespace {

@@ -59,6 +59,8 @@ CompiledCircuit compile(const Circuit& circuit, const Parameters& parameters);
 double activation(double phase_s, double q, const CompiledCircuit& c);
 /// da/dt inside systole.
 double activation_rate_of_change(double phase_s, double q, const CompiledCircuit& c);
+/// Both at once (the same four tanh), as the recorder needs them.
+void activation_and_rate(double phase_s, double q, const CompiledCircuit& c, double& a, double& rate);
 /// t mod Tc, snapped to 0 within rounding of a cycle boundary.
 double cycle_phase(double t, double period);
 

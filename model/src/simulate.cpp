@@ -56,12 +56,15 @@ struct Problem {
   }
   /// The activations and their rates of change at t (the recorder's f_A needs da/dt).
   void set_time_and_rates(double t) {
-    set_time(t);
     if (t == rates_time_) return;
-    rates_time_ = t;
+    activations_time_ = rates_time_ = t;
     const double phase = std::min(t - cycle_start, circuit.systole * (1 - 1e-15));
-    for (std::size_t k = 0; k < activations.size(); ++k)
-      activation_rates[k] = systolic ? detail::activation_rate_of_change(phase, circuit.activation_rates[k], circuit) : 0.0;
+    for (std::size_t k = 0; k < activations.size(); ++k) {
+      if (systolic)
+        detail::activation_and_rate(phase, circuit.activation_rates[k], circuit, activations[k], activation_rates[k]);
+      else
+        activations[k] = activation_rates[k] = 0.0;
+    }
   }
   /// Enters a systolic or diastolic segment of the cycle starting at cycle_start.
   void set_segment(double start, bool is_systolic) {
@@ -295,6 +298,19 @@ class Recorder {
   }
   /// Trims the series to the samples recorded.
   void finish() { resize_series(count_); }
+  /// Forgets all but the last `kept` samples.
+  void keep_last(std::size_t kept) {
+    kept = std::min(kept, count_);
+    const std::size_t first = count_ - kept;
+    auto shift = [&](std::vector<double>& series) {
+      std::copy(series.begin() + static_cast<std::ptrdiff_t>(first),
+                series.begin() + static_cast<std::ptrdiff_t>(count_), series.begin());
+    };
+    for (auto* series : {&sim_.time_s, &sim_.fD_g_cm, &sim_.fV_exact_g_cm_s, &sim_.fA_exact_dyne}) shift(*series);
+    for (auto* group : {&sim_.volume_ml, &sim_.pressure_mmHg, &sim_.flow_ml_s})
+      for (auto& series : *group) shift(series);
+    count_ = kept;
+  }
 
   void record(Problem& problem, double t, const double* y) {
     if (count_ == sim_.time_s.size()) make_room(1);
@@ -425,17 +441,28 @@ Simulation simulate(const Circuit& circuit, const Parameters& parameters, const 
   bool steady = false;
   std::vector<double> times(per_cycle);
   auto record = [&](double t, const double* y) { recorder.record(integrator.problem(), t, y); };
+  // With keep_only_last_cycle, two samples before the last cycle are kept too,
+  // so that its central differences (f_V, f_A) equal a full record's.
+  const bool last_only = config.keep_only_last_cycle;
+  const std::size_t margin = std::min<std::size_t>(2, per_cycle);
+  auto first_recorded = [&](int k) -> std::size_t {  // index in cycle k of its first sample kept
+    if (!last_only || config.steady || k >= max_cycles - 1) return 0;
+    return k == max_cycles - 2 ? per_cycle - margin : per_cycle;
+  };
   // A fixed run's samples are known; a steady run grows cycle by cycle.
-  recorder.make_room(config.steady ? per_cycle + 1 : static_cast<std::size_t>(max_cycles) * per_cycle + 1);
+  recorder.make_room(last_only ? margin + per_cycle + 1
+                     : config.steady ? per_cycle + 1 : static_cast<std::size_t>(max_cycles) * per_cycle + 1);
   for (int k = 0; k < max_cycles && !steady; ++k) {
+    if (last_only && config.steady) recorder.keep_last(margin);
     recorder.make_room(per_cycle + 1);
     const double start = k * period;
     for (std::size_t j = 0; j < per_cycle; ++j) times[j] = start + static_cast<double>(j) * step;
+    const std::size_t from = first_recorded(k), from_diastolic = std::max(from, first_diastolic);
     std::copy(integrator.y(), integrator.y() + c.nodes.size(), previous.begin());
     integrator.begin_segment(start, true, start + c.systole);
-    integrator.run_segment(times.data(), first_diastolic, record);
+    integrator.run_segment(times.data() + from, from < first_diastolic ? first_diastolic - from : 0, record);
     integrator.begin_segment(start, false, start + period);
-    integrator.run_segment(times.data() + first_diastolic, per_cycle - first_diastolic, record);
+    integrator.run_segment(times.data() + from_diastolic, per_cycle - from_diastolic, record);
     cycles = k + 1;
     if (config.steady && cycles >= 2) {
       steady = true;

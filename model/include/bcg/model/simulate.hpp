@@ -27,6 +27,10 @@ struct SimulationConfig {
   double rtol = 1e-6;          ///< CVODE relative tolerance
   double atol = 0.0;           ///< absolute (ml, ml/s); 0: equal to rtol
   double dt = 1e-3;            ///< output step (s); rounded so a cycle holds whole steps
+  /// Keep only the last cycle in the series (with two samples before it and the
+  /// closing one), as a parameter study needs: recording is about 30 % of a run.
+  /// Metrics are unchanged, except volume_drift (over the samples kept).
+  bool keep_only_last_cycle = false;
 };
 
 struct VentricleMetrics {
@@ -49,7 +53,8 @@ struct SolverStats {
   long valve_switches = 0, restarts = 0;
 };
 
-/// Every sample of the run, t = 0 .. cycles x Tc inclusive. Series are indexed
+/// Every sample of the run, t = 0 .. cycles x Tc inclusive (or from just before
+/// the last cycle, with keep_only_last_cycle). Series are indexed
 /// [variable][sample] in circuit order (nodes; branches).
 struct Simulation {
   std::vector<std::string> node_names, branch_names;
