@@ -5,7 +5,9 @@
 add_library(bcg_fuzz_entry_points STATIC entry_points.cpp
   ${PROJECT_SOURCE_DIR}/tools/dsp_config.cpp
   ${PROJECT_SOURCE_DIR}/tools/model_options.cpp
-  ${PROJECT_SOURCE_DIR}/tools/recording_options.cpp)
+  ${PROJECT_SOURCE_DIR}/tools/recording_options.cpp
+  ${PROJECT_SOURCE_DIR}/tools/study.cpp
+  ${PROJECT_SOURCE_DIR}/tools/interrupt.cpp)
 target_include_directories(bcg_fuzz_entry_points PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                  PRIVATE ${PROJECT_SOURCE_DIR}/tools)
 target_link_libraries(bcg_fuzz_entry_points PUBLIC bcg_acquisition bcg_dsp bcg_model bcg_compare

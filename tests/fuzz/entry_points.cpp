@@ -19,6 +19,7 @@
 #include "commands.hpp"
 #include "dsp_config.hpp"
 #include "model_options.hpp"
+#include "study.hpp"
 
 namespace bcg::fuzz {
 namespace {
@@ -190,6 +191,42 @@ Outcome peak_times(std::string_view bytes) {
   return refused_on_error([&] { (void)tools::read_peak_times(path); });
 }
 
+// bcg sensitivity --resume DIR: the folder's study.toml, then optionally its
+// circuit.toml and runs.csv, in one input split at the marker lines below.
+constexpr std::string_view circuit_marker = "\n--- circuit.toml ---\n", runs_marker = "\n--- runs.csv ---\n";
+
+Outcome study_folder(std::string_view bytes) {
+  const fs::path dir = scratch_dir() / "study";
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::create_directories(dir);
+  auto cut = [&](std::string_view marker) {
+    const std::size_t at = bytes.find(marker);
+    if (at == std::string_view::npos) return std::string_view();
+    const std::string_view rest = bytes.substr(at + marker.size());
+    bytes = bytes.substr(0, at);
+    return rest;
+  };
+  const std::string_view runs = cut(runs_marker), circuit_text = cut(circuit_marker);
+  auto write = [&](const char* name, std::string_view text) {
+    std::ofstream out(dir / name, std::ios::binary);
+    out.write(text.data(), std::streamsize(text.size()));
+    if (!out) throw std::runtime_error("cannot write the fuzz input " + (dir / name).string());
+  };
+  write("study.toml", bytes);
+  if (!circuit_text.empty()) write("circuit.toml", circuit_text);
+  if (!runs.empty()) write("runs.csv", runs);
+  return refused_on_error([&] {
+    const tools::Study study = tools::read_study(dir);
+    // A design of millions of runs is what its study asks for, not a parser's
+    // fault; the runs.csv check is fuzzed on studies of a few thousand runs.
+    const std::size_t k = study.names.size();
+    const std::size_t planned = study.method == tools::Method::sobol ? study.samples * (k + 2) : study.trajectories * (k + 1);
+    if (planned > 20'000) return;
+    (void)tools::read_finished_runs(dir / "runs.csv", study, tools::study_design(study));
+  });
+}
+
 constexpr EntryPoint all[] = {
     {"csv", csv},
     {"labchart_text", labchart_text},
@@ -205,6 +242,7 @@ constexpr EntryPoint all[] = {
     {"parameters_toml", parameters_toml},
     {"compare_csv", compare_csv},
     {"peak_times", peak_times},
+    {"study", study_folder},
 };
 
 }  // namespace
