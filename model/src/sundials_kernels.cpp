@@ -188,16 +188,42 @@ SUNMatrix clone_matrix(SUNMatrix A) {
 
 // ---- dense LU ----
 
+// The factors' non-zeros by column, so that substitution skips the exact
+// zeros (the circuit's LU holds about 140 of 676 entries); skipping a zero
+// term leaves every sum as it was.
 struct LuContent {
   std::vector<sunindextype> pivots;
+  std::vector<sunindextype> below;                    // scratch: a column's non-zero rows under the diagonal
+  std::vector<sunindextype> lower_start, lower_rows;  // L's column k: lower_rows[lower_start[k] ..]
+  std::vector<sunindextype> upper_start, upper_rows;  // U's column k above the diagonal, likewise
   sunindextype last_flag = 0;
+
+  explicit LuContent(std::size_t n)
+      : pivots(n), below(n), lower_start(n + 1), lower_rows(n * n), upper_start(n + 1), upper_rows(n * n) {}
+
+  void find_patterns(const double* a, sunindextype n) {
+    sunindextype lower = 0, upper = 0;
+    for (sunindextype k = 0; k < n; ++k) {
+      const double* column = a + k * n;
+      lower_start[k] = lower;
+      upper_start[k] = upper;
+      for (sunindextype i = 0; i < k; ++i)
+        if (column[i] != 0.0) upper_rows[upper++] = i;
+      for (sunindextype i = k + 1; i < n; ++i)
+        if (column[i] != 0.0) lower_rows[lower++] = i;
+    }
+    lower_start[n] = lower;
+    upper_start[n] = upper;
+  }
 };
 
 LuContent& content(SUNLinearSolver S) { return *static_cast<LuContent*>(S->content); }
 
 // Column-oriented LU with partial pivoting, in place: L (unit) below the
-// diagonal, U on and above it. Returns 0, or k + 1 if column k has no pivot.
-sunindextype factor(double* a, sunindextype n, sunindextype* pivots) {
+// diagonal, U on and above it (SUNDIALS' dense algorithm). Returns 0, or
+// k + 1 if column k has no pivot.
+sunindextype factor(double* a, sunindextype n, LuContent& lu) {
+  sunindextype* pivots = lu.pivots.data();
   for (sunindextype k = 0; k < n; ++k) {
     double* column_k = a + k * n;
     sunindextype pivot = k;
@@ -208,31 +234,41 @@ sunindextype factor(double* a, sunindextype n, sunindextype* pivots) {
     if (pivot != k)
       for (sunindextype j = 0; j < n; ++j) std::swap(a[j * n + pivot], a[j * n + k]);
     const double multiplier = 1.0 / column_k[k];
-    for (sunindextype i = k + 1; i < n; ++i) column_k[i] *= multiplier;
+    sunindextype* below = lu.below.data();
+    sunindextype count = 0;
+    for (sunindextype i = k + 1; i < n; ++i)
+      if (column_k[i] != 0.0) {
+        column_k[i] *= multiplier;
+        below[count++] = i;
+      }
     for (sunindextype j = k + 1; j < n; ++j) {
       double* column_j = a + j * n;
       const double a_kj = column_j[k];
       if (a_kj != 0.0)
-        for (sunindextype i = k + 1; i < n; ++i) column_j[i] -= a_kj * column_k[i];
+        for (sunindextype r = 0; r < count; ++r) column_j[below[r]] -= a_kj * column_k[below[r]];
     }
   }
+  lu.find_patterns(a, n);
   return 0;
 }
 
 // Solves (LU) x = P b in place in b.
-void substitute(const double* a, sunindextype n, const sunindextype* pivots, double* b) {
+void substitute(const double* a, sunindextype n, const LuContent& lu, double* b) {
+  const sunindextype* pivots = lu.pivots.data();
   for (sunindextype k = 0; k < n; ++k)
     if (pivots[k] != k) std::swap(b[k], b[pivots[k]]);
+  const sunindextype *lower = lu.lower_rows.data(), *lower_start = lu.lower_start.data();
   for (sunindextype k = 0; k + 1 < n; ++k) {
     const double* column_k = a + k * n;
     const double bk = b[k];
-    for (sunindextype i = k + 1; i < n; ++i) b[i] -= column_k[i] * bk;
+    for (sunindextype r = lower_start[k]; r < lower_start[k + 1]; ++r) b[lower[r]] -= column_k[lower[r]] * bk;
   }
+  const sunindextype *upper = lu.upper_rows.data(), *upper_start = lu.upper_start.data();
   for (sunindextype k = n - 1; k > 0; --k) {
     const double* column_k = a + k * n;
     b[k] /= column_k[k];
     const double bk = b[k];
-    for (sunindextype i = 0; i < k; ++i) b[i] -= column_k[i] * bk;
+    for (sunindextype r = upper_start[k]; r < upper_start[k + 1]; ++r) b[upper[r]] -= column_k[upper[r]] * bk;
   }
   b[0] /= a[0];
 }
@@ -249,7 +285,7 @@ int lu_setup(SUNLinearSolver S, SUNMatrix A) {
   const sunindextype n = SUNDenseMatrix_Rows(A);
   if (SUNDenseMatrix_Columns(A) != n || static_cast<sunindextype>(c.pivots.size()) != n)
     return c.last_flag = SUNLS_ILL_INPUT;
-  c.last_flag = factor(SUNDenseMatrix_Data(A), n, c.pivots.data());
+  c.last_flag = factor(SUNDenseMatrix_Data(A), n, c);
   return c.last_flag > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
 }
 
@@ -258,7 +294,7 @@ int lu_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, double) {
   const sunindextype n = SUNDenseMatrix_Rows(A);
   if (length(x) != n || length(b) != n) return c.last_flag = SUNLS_ILL_INPUT;
   if (x != b) N_VScale(1.0, b, x);
-  substitute(SUNDenseMatrix_Data(A), n, c.pivots.data(), data(x));
+  substitute(SUNDenseMatrix_Data(A), n, c, data(x));
   return c.last_flag = SUNLS_SUCCESS;
 }
 
@@ -307,8 +343,7 @@ SUNLinearSolver dense_lu_solver(SUNMatrix dense, SUNContext context) {
   SUNLinearSolver S = SUNLinSolNewEmpty(context);
   if (!S) return nullptr;
   try {
-    auto lu = std::make_unique<LuContent>();
-    lu->pivots.assign(static_cast<std::size_t>(SUNDenseMatrix_Rows(dense)), 0);
+    auto lu = std::make_unique<LuContent>(static_cast<std::size_t>(SUNDenseMatrix_Rows(dense)));
     S->content = lu.release();
   } catch (const std::bad_alloc&) {
     SUNLinSolFreeEmpty(S);
