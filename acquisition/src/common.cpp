@@ -104,11 +104,11 @@ FileBytes load_file(const std::filesystem::path& path) {
 
 double median_step(const std::vector<double>& t) {
   if (t.size() < 2) return 0.0;
-  const std::size_t n = t.size() - 1;
-  const auto steps = std::make_unique_for_overwrite<double[]>(n);
-  for (std::size_t i = 0; i < n; ++i) steps[i] = t[i + 1] - t[i];
-  std::nth_element(steps.get(), steps.get() + n / 2, steps.get() + n);
-  return steps[n / 2];
+  std::vector<double, HugePageAllocator<double>> steps(t.size() - 1);
+  for (std::size_t i = 0; i < steps.size(); ++i) steps[i] = t[i + 1] - t[i];
+  const auto middle = steps.begin() + std::ptrdiff_t(steps.size() / 2);
+  std::nth_element(steps.begin(), middle, steps.end());
+  return *middle;
 }
 
 double rate_from_times(const std::vector<double>& t, const std::filesystem::path& path, std::size_t first_line,

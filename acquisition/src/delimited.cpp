@@ -196,6 +196,7 @@ struct RowLayout {
 };
 
 // Rows parsed into their columns, remembering each row's line.
+template <typename Column>
 class RowParser {
  public:
   explicit RowParser(const RowLayout& layout) : layout_(layout), columns_(layout.names.size()) {}
@@ -225,21 +226,28 @@ class RowParser {
     note_line(number);
   }
 
-  // The rows of `later`, whose line numbers count from `line_offset`, after these.
-  void append(RowParser&& later, std::size_t line_offset) {
-    for (std::size_t c = 0; c < columns_.size(); ++c)
-      columns_[c].insert(columns_[c].end(), later.columns_[c].begin(), later.columns_[c].end());
-    if (later.consecutive()) {
-      for (std::size_t i = 0; i < later.rows_; ++i) note_line(line_offset + later.first_line_ + i);
-    } else {
-      for (const std::size_t line : later.row_lines_) note_line(line_offset + line);
-    }
+  // The lines of the rows `part` parsed, counted from `line_offset`, after these rows'.
+  template <typename PartColumn>
+  void add_lines_of(const RowParser<PartColumn>& part, std::size_t line_offset) {
+    for (std::size_t i = 0; i < part.rows(); ++i) note_line(line_offset + part.line_of_row(i));
+  }
+
+  // Column `c` made of two parts, in order; the parts' memory is released.
+  template <typename PartColumn>
+  void join_column(std::size_t c, PartColumn& first, PartColumn& second) {
+    auto& column = columns_[c];
+    column.reserve(first.size() + second.size());
+    prepare_fresh_memory(column);
+    column.insert(column.end(), first.begin(), first.end());
+    column.insert(column.end(), second.begin(), second.end());
+    PartColumn().swap(first);
+    PartColumn().swap(second);
   }
 
   std::size_t rows() const { return rows_; }
   bool consecutive() const { return row_lines_.empty(); }  ///< rows on consecutive lines
   std::size_t line_of_row(std::size_t i) const { return consecutive() ? first_line_ + i : row_lines_[i]; }
-  std::vector<std::vector<double>>& columns() { return columns_; }
+  std::vector<Column>& columns() { return columns_; }
 
  private:
   void note_line(std::size_t number) {
@@ -254,14 +262,37 @@ class RowParser {
   }
 
   const RowLayout& layout_;
-  std::vector<std::vector<double>> columns_;
+  std::vector<Column> columns_;
   std::vector<std::string_view> fields_;
   std::size_t rows_ = 0;
   std::size_t first_line_ = 0;
   std::vector<std::size_t> row_lines_;  // filled only once rows stop being consecutive lines
 };
 
-void parse_rows(RowParser& parser, TextLines& lines) {
+// Runs `beside` on a second thread while `here` runs on this one, then
+// rethrows what `here` threw, else what `beside` threw.
+template <typename Here, typename Beside>
+void run_in_parallel(Here&& here, Beside&& beside) {
+  std::exception_ptr failure;
+  std::thread worker([&] {
+    try {
+      beside();
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  });
+  try {
+    here();
+  } catch (...) {
+    worker.join();
+    throw;
+  }
+  worker.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+template <typename Column>
+void parse_rows(RowParser<Column>& parser, TextLines& lines) {
   for (std::string_view line; lines.next(line);) {
     if (is_blank(line) || is_comment(line)) continue;
     parser.parse(line, lines.number());
@@ -357,11 +388,12 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     fail_data(where(path, header_line), "only a time column '" + names[time_column] + "'",
               "at least one signal column beside it");
 
-  // Parse every row in place into its column; a large file in two halves at once.
+  // Parse every row in place into its column; a large file in two halves at
+  // once, each into interim columns in huge pages (cheap fresh memory), then
+  // joined into the channels' vectors, half the columns on each thread.
   const RowLayout layout{path, delimiter, decimal_comma, trailing_delimiter, header_line, names};
-  RowParser parsed(layout);
   const double bytes_per_row = probe_rows.empty() ? 0.0 : double(probe_bytes) / double(probe_rows.size());
-  const auto reserve_for = [&](RowParser& parser, std::size_t bytes_of_rows) {
+  const auto reserve_for = [&](auto& parser, std::size_t bytes_of_rows) {
     if (!(bytes_per_row > 0)) return;
     const std::size_t reserve_rows = std::size_t(double(bytes_of_rows) / bytes_per_row * 1.05) + 16;
     require_memory(std::uint64_t(reserve_rows) * column_count * sizeof(double), where(path),
@@ -369,45 +401,43 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     parser.reserve(reserve_rows);
   };
   const std::size_t bytes_of_rows = bytes.size() - std::min(bytes.size(), lines.offset());
-  reserve_for(parsed, bytes_of_rows);
-  if (headerless) parsed.parse(header, header_line);
+  RowParser<std::vector<double>> parsed(layout);
   if (bytes_of_rows >= parallel_from_bytes && std::thread::hardware_concurrency() >= 2) {
+    using InterimColumn = std::vector<double, HugePageAllocator<double>>;
+    RowParser<InterimColumn> first(layout), second(layout);
     TextLines second_lines = lines.split_half();
-    RowParser second(layout);
+    reserve_for(first, lines.size() - lines.offset());
     reserve_for(second, second_lines.size() - second_lines.offset());
+    if (headerless) first.parse(header, header_line);
     // The second half stops at its first bad row; once the first half is
     // known good, that row is parsed again with its line number in the file.
     std::optional<std::pair<std::string_view, std::size_t>> bad_row;
-    std::exception_ptr failure;
-    std::thread worker([&] {
-      try {
-        for (std::string_view line; second_lines.next(line);) {
-          if (is_blank(line) || is_comment(line)) continue;
-          try {
-            second.parse(line, second_lines.number());
-          } catch (const Error&) {
-            bad_row.emplace(line, second_lines.number());
-            return;
-          }
-        }
-      } catch (...) {
-        failure = std::current_exception();
-      }
-    });
-    try {
-      parse_rows(parsed, lines);
-    } catch (...) {
-      worker.join();
-      throw;
-    }
-    worker.join();
+    run_in_parallel([&] { parse_rows(first, lines); },
+                    [&] {
+                      for (std::string_view line; second_lines.next(line);) {
+                        if (is_blank(line) || is_comment(line)) continue;
+                        try {
+                          second.parse(line, second_lines.number());
+                        } catch (const Error&) {
+                          bad_row.emplace(line, second_lines.number());
+                          return;
+                        }
+                      }
+                    });
     if (bad_row) {
-      RowParser(layout).parse(bad_row->first, lines.number() + bad_row->second);
+      RowParser<std::vector<double>>(layout).parse(bad_row->first, lines.number() + bad_row->second);
       throw std::logic_error("a row refused in one pass and read in another");
     }
-    if (failure) std::rethrow_exception(failure);
-    parsed.append(std::move(second), lines.number());
+    parsed.add_lines_of(first, 0);
+    parsed.add_lines_of(second, lines.number());
+    const auto join_columns = [&](std::size_t from) {
+      for (std::size_t c = from; c < column_count; c += 2)
+        parsed.join_column(c, first.columns()[c], second.columns()[c]);
+    };
+    run_in_parallel([&] { join_columns(0); }, [&] { join_columns(1); });
   } else {
+    reserve_for(parsed, bytes_of_rows);
+    if (headerless) parsed.parse(header, header_line);
     parse_rows(parsed, lines);
   }
   const std::size_t rows = parsed.rows();

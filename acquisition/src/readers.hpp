@@ -38,12 +38,32 @@ bool looks_like_labchart_text(std::string_view head);
 void prepare_fresh_memory(void* data, std::size_t bytes);
 
 /// The same for the capacity a sample vector has reserved.
-inline void prepare_fresh_memory(std::vector<double>& samples) {
+template <typename Allocator>
+void prepare_fresh_memory(std::vector<double, Allocator>& samples) {
   prepare_fresh_memory(samples.data(), samples.capacity() * sizeof(double));
 }
 
-/// A file's bytes in memory that is neither zero-filled first nor kept by
-/// the heap after use (large buffers are mapped on their own, in huge pages).
+/// `bytes` of memory that the heap does not keep after use: from 1 MiB on,
+/// a mapping of its own aligned to 2 MiB and advised for huge pages, so that
+/// its first touch costs a fault per 2 MiB rather than per 4 KiB. Throws
+/// std::bad_alloc. Give it back with release_huge_pages and the same size.
+void* allocate_huge_pages(std::size_t bytes);
+void release_huge_pages(void* data, std::size_t bytes);
+
+/// The standard allocator's part for a scratch or interim vector, in memory
+/// from allocate_huge_pages.
+template <typename T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() = default;
+  template <typename U>
+  HugePageAllocator(const HugePageAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(allocate_huge_pages(n * sizeof(T))); }
+  void deallocate(T* data, std::size_t n) { release_huge_pages(data, n * sizeof(T)); }
+  friend bool operator==(const HugePageAllocator&, const HugePageAllocator&) { return true; }
+};
+
+/// A file's bytes, in memory from allocate_huge_pages: not zero-filled first.
 class FileBytes {
  public:
   FileBytes() : data_(nullptr, Release{0}) {}
@@ -58,8 +78,8 @@ class FileBytes {
 
  private:
   struct Release {
-    std::size_t mapped_bytes;  ///< 0: from new[]
-    void operator()(char* data) const;
+    std::size_t bytes;
+    void operator()(char* data) const { release_huge_pages(data, bytes); }
   };
   using Storage = std::unique_ptr<char, Release>;
   Storage data_;
