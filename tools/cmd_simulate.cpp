@@ -30,6 +30,7 @@ void run_simulate(const SimulateArgs& args) {
   config.steady = args.steady;
   config.dt = args.dt;
   config.rtol = args.rtol;
+  config.keep_only_last_cycle = true;  // simulation.csv is the last cycle
   const model::Simulation sim = model::simulate(circuit, parameters, config);
   StagedOutput out(args.out, args.force);
   write_simulation_csv(out.path() / "simulation.csv", sim);

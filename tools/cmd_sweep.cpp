@@ -68,6 +68,7 @@ void run_sweep(const SweepArgs& args) {
   model::SimulationConfig config;
   config.cycles = args.cycles;
   config.steady = args.steady;
+  config.keep_only_last_cycle = true;  // the sweep writes each run's last cycle
   std::vector<model::Parameters> parameters(steps.size(), base);
   for (std::size_t i = 0; i < steps.size(); ++i) {
     model::apply_preset(parameters[i], args.preset + ":" + number_text(steps[i]));

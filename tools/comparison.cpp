@@ -49,7 +49,9 @@ SimulatedSide simulated_side(const SimulatedSideOptions& options, const dsp::Ban
       parameters.set(side.circuit.period.names.empty() ? "Tc" : side.circuit.period.names.front(), *measured_beat_s);
       side.circuit.validate(parameters);
     }
-    side.simulation = model::simulate(side.circuit, parameters, model::SimulationConfig{});
+    model::SimulationConfig config;
+    config.keep_only_last_cycle = true;  // the comparison and the report show the last cycle
+    side.simulation = model::simulate(side.circuit, parameters, config);
     side.cycle = compare::simulated_cycle(*side.simulation, band);
     side.period_s = side.circuit.period.evaluate(parameters);
   }

@@ -176,9 +176,12 @@ class Integrator {
     }
     roots_.resize(c.valves.size());
     problem_.use_mode(0);
+    initial_volume_ = total_volume(y());
   }
 
   const double* y() const { return N_VGetArrayPointer(s_.y); }
+  /// max |total volume - initial| / initial over every step so far.
+  double volume_drift() const { return volume_drift_; }
   double t() const { return t_; }
   Problem& problem() { return problem_; }
   SolverStats stats() {
@@ -214,6 +217,7 @@ class Integrator {
         record(times[next], N_VGetArrayPointer(s_.sample));
       }
       t_ = reached;
+      track_volume(y());
       if (flag == CV_ROOT_RETURN) switch_valves();
     }
     t_ = segment_end_;
@@ -221,6 +225,14 @@ class Integrator {
   }
 
  private:
+  double total_volume(const double* y) const {
+    double total = 0;
+    for (std::size_t k = 0; k < problem_.circuit.nodes.size(); ++k) total += y[k];
+    return total;
+  }
+  void track_volume(const double* y) {
+    volume_drift_ = std::max(volume_drift_, std::abs(total_volume(y) - initial_volume_) / std::abs(initial_volume_));
+  }
   void check(int flag, double t) {
     if (flag < 0) fail_data(seconds(t), "a solver set-up failure (" + message_ + ")", "a valid configuration");
   }
@@ -261,6 +273,7 @@ class Integrator {
   Problem problem_;
   std::size_t n_;
   double t_ = 0, segment_end_ = 0;
+  double initial_volume_ = 0, volume_drift_ = 0;
   std::vector<int> roots_;
   SolverStats stats_;
   std::string message_ = "no message";
@@ -486,6 +499,7 @@ Simulation simulate(const Circuit& circuit, const Parameters& parameters, const 
   sim.fA_dyne = gradient(sim.fV_g_cm_s, step);
   sim.stats = integrator.stats();
   sim.metrics = compute_metrics(circuit, c, sim, cycles);
+  sim.metrics.volume_drift = std::max(sim.metrics.volume_drift, integrator.volume_drift());
   return sim;
 }
 

@@ -28,8 +28,10 @@ struct SimulationConfig {
   double atol = 0.0;           ///< absolute (ml, ml/s); 0: equal to rtol
   double dt = 1e-3;            ///< output step (s); rounded so a cycle holds whole steps
   /// Keep only the last cycle in the series (with two samples before it and the
-  /// closing one), as a parameter study needs: recording is about 30 % of a run.
-  /// Metrics are unchanged, except volume_drift (over the samples kept).
+  /// closing one): all that the commands write or compare, and a parameter
+  /// study needs; recording is about 30 % of a run. The last cycle's samples
+  /// and the metrics are a full record's (volume_drift then covers the
+  /// solver's steps and the samples kept).
   bool keep_only_last_cycle = false;
 };
 
@@ -45,7 +47,7 @@ struct Metrics {
   double aortic_systolic = 0, aortic_diastolic = 0, aortic_mean = 0;  ///< mmHg
   double pulmonary_artery_EDP = 0;  ///< mmHg, same instant as EDP (NaN without that node)
   int cycles = 0;                   ///< cycles run
-  double volume_drift = 0;          ///< max |total volume - initial| / initial
+  double volume_drift = 0;          ///< max |total volume - initial| / initial, over every solver step and sample kept
 };
 
 struct SolverStats {
