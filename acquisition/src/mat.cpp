@@ -12,6 +12,7 @@
 //   firstsampleoffset C x B;  tickrate 1 x B [ticks/s]
 //   com               K x 5: channel (-1 all), block, position [ticks],
 //                     type, 1-based row of comtext
+#include <dlfcn.h>
 #include <matio.h>
 #include <zlib.h>
 #include <sys/wait.h>
@@ -31,6 +32,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "readers.hpp"
@@ -57,20 +59,64 @@ void keep_matio_message(int level, char* message) {
   if (last_matio_message.empty()) last_matio_message = text;  // the first is the root cause
 }
 
-void install_matio_log() {
-  static std::once_flag once;
-  std::call_once(once, [] { Mat_LogInitFunc("bcg", keep_matio_message); });
+// libmatio brings HDF5 and, through HDF5's network driver, libcurl and some
+// thirty libraries more: linked, they cost every bcg command about 25 ms and
+// 590 page faults at start-up. It is opened (by its soname) on the first read
+// of a MAT file instead.
+struct Matio {
+  decltype(&Mat_Open) open = nullptr;
+  decltype(&Mat_Close) close = nullptr;
+  decltype(&Mat_VarReadNextInfo) read_next_info = nullptr;
+  decltype(&Mat_VarRead) read = nullptr;
+  decltype(&Mat_VarFree) free = nullptr;
+  decltype(&Mat_LogInitFunc) log_init = nullptr;
+  std::string failure;  ///< why it could not be opened, empty when it was
+};
+
+const Matio& matio() {
+  static const Matio library = [] {
+    Matio m;
+    void* handle = ::dlopen(BCG_MATIO_LIBRARY, RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      const char* why = ::dlerror();
+      m.failure = why ? why : BCG_MATIO_LIBRARY " cannot be opened";
+      return m;
+    }
+    auto find = [&](auto& function, const char* name) {
+      function = reinterpret_cast<std::remove_reference_t<decltype(function)>>(::dlsym(handle, name));
+      if (!function && m.failure.empty()) m.failure = std::string(BCG_MATIO_LIBRARY " has no ") + name;
+    };
+    find(m.open, "Mat_Open");
+    find(m.close, "Mat_Close");
+    find(m.read_next_info, "Mat_VarReadNextInfo");
+    find(m.read, "Mat_VarRead");
+    find(m.free, "Mat_VarFree");
+    find(m.log_init, "Mat_LogInitFunc");
+    if (m.failure.empty()) m.log_init("bcg", keep_matio_message);
+    return m;
+  }();
+  return library;
+}
+
+// The library for reading `path`, or a refusal saying what is missing.
+const Matio& matio_for(const fs::path& path) {
+  const Matio& m = matio();
+  if (!m.failure.empty())
+    fail_data(path.string(), "a MAT file, but libmatio could not be loaded (" + m.failure + ")",
+              "libmatio installed (Debian package libmatio11) to read MAT files");
+  return m;
 }
 
 std::string matio_says() {
   return last_matio_message.empty() ? std::string() : " (libmatio: " + last_matio_message + ")";
 }
 
+// Only made once matio() has loaded the library.
 struct CloseMat {
-  void operator()(mat_t* mat) const { Mat_Close(mat); }
+  void operator()(mat_t* mat) const { matio().close(mat); }
 };
 struct FreeVar {
-  void operator()(matvar_t* var) const { Mat_VarFree(var); }
+  void operator()(matvar_t* var) const { matio().free(var); }
 };
 using MatFile = std::unique_ptr<mat_t, CloseMat>;
 using MatVar = std::unique_ptr<matvar_t, FreeVar>;
@@ -586,9 +632,9 @@ std::optional<std::vector<std::string>> text_entries(const matvar_t& var, const 
 class MatReader {
  public:
   explicit MatReader(const fs::path& path) : path_(path), layout_(inspect_layout(path)) {
-    install_matio_log();
+    const Matio& library = matio_for(path);
     last_matio_message.clear();
-    file_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
+    file_.reset(library.open(path.string().c_str(), MAT_ACC_RDONLY));
     if (!file_) {
       if (layout_.version == MatVersion::v73)
         fail_data(path.string(), "a MAT v7.3 (HDF5) file libmatio cannot open" + matio_says(),
@@ -597,7 +643,7 @@ class MatReader {
                 "a MAT file (v4, v5, v7 or v7.3) as MATLAB, scipy or LabChart write it");
     }
     for (;;) {
-      MatVar info(Mat_VarReadNextInfo(file_.get()));
+      MatVar info(matio().read_next_info(file_.get()));
       if (!info) break;
       infos_.push_back(std::move(info));
     }
@@ -638,7 +684,7 @@ class MatReader {
       require_memory(element_count(*declared).value_or(0) * std::uint64_t(16), var_where(path_, name),
                      "reading its " + describe(*declared));
     last_matio_message.clear();
-    MatVar var(Mat_VarRead(file_.get(), name.c_str()));
+    MatVar var(matio().read(file_.get(), name.c_str()));
     if (!var) fail_data(var_where(path_, name), "a variable whose data cannot be read" + matio_says(),
                         "a complete variable: the file is damaged");
     return var;
