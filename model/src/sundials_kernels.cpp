@@ -1,6 +1,5 @@
 #include "sundials_kernels.hpp"
 
-#include <array>
 #include <cmath>
 #include <memory>
 #include <new>
@@ -13,6 +12,17 @@ namespace {
 
 // ---- vector kernels (the serial vector's definitions) ----
 
+// An output may be one of the inputs (z = x), never a part of one: each
+// element is read before it is written, so these loops are safe to
+// vectorise, which the compiler cannot prove alone.
+#if defined(__clang__)
+#define BCG_ELEMENTWISE _Pragma("clang loop vectorize(assume_safety)")
+#elif defined(__GNUC__)
+#define BCG_ELEMENTWISE _Pragma("GCC ivdep")
+#else
+#define BCG_ELEMENTWISE
+#endif
+
 sunindextype length(N_Vector v) { return NV_LENGTH_S(v); }
 double* data(N_Vector v) { return NV_DATA_S(v); }
 
@@ -22,17 +32,22 @@ void linear_sum(double a, N_Vector x, double b, N_Vector y, N_Vector z) {
   const sunindextype n = length(z);
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
-  if (a == b)
+  if (a == b) {
+    BCG_ELEMENTWISE
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
-  else if (a == -b)
+  } else if (a == -b) {
+    BCG_ELEMENTWISE
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
-  else
+  } else {
+    BCG_ELEMENTWISE
     for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+  }
 }
 
 void constant(double c, N_Vector z) {
   const sunindextype n = length(z);
   double* zd = data(z);
+  BCG_ELEMENTWISE
   for (sunindextype i = 0; i < n; ++i) zd[i] = c;
 }
 
@@ -40,6 +55,7 @@ void product(N_Vector x, N_Vector y, N_Vector z) {
   const sunindextype n = length(z);
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
+  BCG_ELEMENTWISE
   for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] * yd[i];
 }
 
@@ -47,6 +63,7 @@ void quotient(N_Vector x, N_Vector y, N_Vector z) {
   const sunindextype n = length(z);
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
+  BCG_ELEMENTWISE
   for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] / yd[i];
 }
 
@@ -54,6 +71,7 @@ void scale(double c, N_Vector x, N_Vector z) {
   const sunindextype n = length(z);
   const double* xd = data(x);
   double* zd = data(z);
+  BCG_ELEMENTWISE
   for (sunindextype i = 0; i < n; ++i) zd[i] = c * xd[i];
 }
 
@@ -61,6 +79,7 @@ void absolute(N_Vector x, N_Vector z) {
   const sunindextype n = length(z);
   const double* xd = data(x);
   double* zd = data(z);
+  BCG_ELEMENTWISE
   for (sunindextype i = 0; i < n; ++i) zd[i] = std::abs(xd[i]);
 }
 
@@ -68,6 +87,7 @@ void inverse(N_Vector x, N_Vector z) {
   const sunindextype n = length(z);
   const double* xd = data(x);
   double* zd = data(z);
+  BCG_ELEMENTWISE
   for (sunindextype i = 0; i < n; ++i) zd[i] = 1.0 / xd[i];
 }
 
@@ -75,6 +95,7 @@ void add_constant(N_Vector x, double b, N_Vector z) {
   const sunindextype n = length(z);
   const double* xd = data(x);
   double* zd = data(z);
+  BCG_ELEMENTWISE
   for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + b;
 }
 
@@ -116,12 +137,19 @@ double minimum(N_Vector x) {
 int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
   const sunindextype n = length(z);
   double* zd = data(z);
-  std::array<const double*, 32> columns;
-  if (count > static_cast<int>(columns.size())) {  // more than CVODE ever passes: one vector at a time
+  bool z_is_a_later_term = false;
+  for (int k = 1; k < count; ++k) z_is_a_later_term = z_is_a_later_term || X[k] == z;
+  if (!z_is_a_later_term) {  // one pass per vector
     scale(c[0], X[0], z);
-    for (int k = 1; k < count; ++k) linear_sum(c[k], X[k], 1.0, z, z);
+    for (int k = 1; k < count; ++k) {
+      const double* xd = data(X[k]);
+      const double ck = c[k];
+      BCG_ELEMENTWISE
+      for (sunindextype i = 0; i < n; ++i) zd[i] = zd[i] + ck * xd[i];
+    }
     return 0;
   }
+  std::vector<const double*> columns(static_cast<std::size_t>(count));  // element by element
   for (int k = 0; k < count; ++k) columns[static_cast<std::size_t>(k)] = data(X[k]);
   for (sunindextype i = 0; i < n; ++i) {
     double sum = c[0] * columns[0][i];
@@ -138,6 +166,7 @@ int scale_add_multi(int count, double* a, N_Vector x, N_Vector* Y, N_Vector* Z) 
   for (int k = 0; k < count; ++k) {
     const double* yd = data(Y[k]);
     double* zd = data(Z[k]);
+    BCG_ELEMENTWISE
     for (sunindextype i = 0; i < n; ++i) zd[i] = a[k] * xd[i] + yd[i];
   }
   return 0;

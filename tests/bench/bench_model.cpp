@@ -1,5 +1,6 @@
 // The closed-loop model's speed: 8 cycles of the paper's circuit (the issue
-// asks for < 5 ms on one core), and the whole `bcg simulate` process.
+// asks for < 5 ms on one core), with every sample kept or only the last
+// cycle, and the whole `bcg simulate` process.
 //   build/bin/bench_model --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <spawn.h>
 #include <sys/wait.h>
@@ -32,6 +33,16 @@ void BM_Simulate8Cycles(benchmark::State& state) {
   state.counters["restarts"] = static_cast<double>(stats.restarts);
 }
 BENCHMARK(BM_Simulate8Cycles)->Unit(benchmark::kMillisecond);
+
+// The same 8 cycles as bcg simulate, sweep, compare and a study run them:
+// only the last cycle, which is what they write, is kept.
+void BM_Simulate8CyclesKeepingTheLast(benchmark::State& state) {
+  const auto& circuit = bcg::model::default_circuit();
+  bcg::model::SimulationConfig config;
+  config.keep_only_last_cycle = true;
+  for (auto _ : state) benchmark::DoNotOptimize(bcg::model::simulate(circuit, circuit.parameters, config).metrics.left.SV);
+}
+BENCHMARK(BM_Simulate8CyclesKeepingTheLast)->Unit(benchmark::kMillisecond);
 
 void BM_SimulateSteady(benchmark::State& state) {
   const auto& circuit = bcg::model::default_circuit();
