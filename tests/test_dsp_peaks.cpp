@@ -3,6 +3,7 @@
 // whose peak times are known by construction.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -92,6 +93,39 @@ TEST(DspPeaks, RobustAmplitudeOfASineIsItsPeakToPeak) {
   EXPECT_NEAR(bcg::dsp::robust_amplitude(x), 2.0 * 2.0 * 1.4826, 1e-3);
   for (std::size_t i = 0; i < 2000; ++i) x[i * 50] = 1000.0;  // 2 % wild samples barely move it
   EXPECT_NEAR(bcg::dsp::robust_amplitude(x), 2.0 * 2.0 * 1.4826, 0.3);
+}
+
+// The median and the median absolute deviation by a full sort, numpy's way
+// (the mean of the two middle values for an even count), against the
+// selection robust_amplitude uses: short inputs and long ones (which are not
+// copied), with ties, negative zero, a constant offset that puts every value
+// in one exponent, and an even and an odd count.
+double sorted_median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : v[n / 2 - 1] + 0.5 * (v[n / 2] - v[n / 2 - 1]);
+}
+
+TEST(DspPeaks, RobustAmplitudeEqualsTheMadOfASortedCopy) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (std::size_t n : {7u, 24u, 25u, 1000u, 1001u, 65536u, 300001u}) {
+    for (double offset : {0.0, 2.5}) {
+      std::vector<double> x(n);
+      for (double& v : x) v = offset + std::round(gauss(rng) * 64.0) / 64.0;  // many ties
+      x[0] = -0.0;
+      const double centre = sorted_median(x);
+      std::vector<double> deviation(n);
+      for (std::size_t i = 0; i < n; ++i) deviation[i] = std::abs(x[i] - centre);
+      const double expected = 2.0 * std::sqrt(2.0) * (1.4826 * sorted_median(deviation));
+      EXPECT_EQ(bcg::dsp::robust_amplitude(x), expected) << n << " values about " << offset;
+    }
+  }
+  // Two clusters: the two middle values lie far apart (median 2, MAD 1).
+  std::vector<double> clusters(100000, 1.0);
+  std::fill(clusters.begin() + 50000, clusters.end(), 3.0);
+  std::shuffle(clusters.begin(), clusters.end(), rng);
+  EXPECT_EQ(bcg::dsp::robust_amplitude(clusters), 2.0 * std::sqrt(2.0) * 1.4826);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "fft.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -83,7 +84,7 @@ void real_forward(std::span<const double> x, std::span<std::complex<double>> out
   const fftw_plan plan = plans.r2c();
   std::copy(x.begin(), x.end(), plans.real);
   fftw_execute(plan);
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = {plans.spectrum[k][0], plans.spectrum[k][1]};
+  std::memcpy(static_cast<void*>(out.data()), plans.spectrum, out.size_bytes());
 }
 
 std::vector<std::complex<double>> real_forward(std::span<const double> x) {
@@ -117,9 +118,10 @@ std::vector<double> real_inverse(std::span<const std::complex<double>> spectrum,
 void complex_transform(std::span<std::complex<double>> data, bool inverse) {
   Plans& plans = plans_for(data.size());
   const fftw_plan plan = plans.c2c(inverse);
-  for (std::size_t k = 0; k < data.size(); ++k) plans.spectrum[k][0] = data[k].real(), plans.spectrum[k][1] = data[k].imag();
+  // std::complex<double> and fftw_complex share their layout (FFTW manual, 4.1.1).
+  std::memcpy(plans.spectrum, data.data(), data.size_bytes());
   fftw_execute(plan);
-  for (std::size_t k = 0; k < data.size(); ++k) data[k] = {plans.spectrum[k][0], plans.spectrum[k][1]};
+  std::memcpy(static_cast<void*>(data.data()), plans.spectrum, data.size_bytes());
 }
 
 }  // namespace bcg::dsp::detail

@@ -7,6 +7,7 @@
 #include "bcg/dsp/waveforms.hpp"
 #include "bcg/error.hpp"
 #include "filter_internal.hpp"
+#include "memory.hpp"
 #include "peaks_internal.hpp"
 #include "statistics.hpp"
 #include "waveforms_internal.hpp"
@@ -62,8 +63,8 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   // Steps 4 and 5: each beat to the median length, then to the cycle; zero
   // mean. One row a beat of a matrix, so that no beat allocates.
   const std::size_t count = candidates.size();
-  std::vector<double> matrix(count * samples);
-  auto row = [&](std::size_t k) { return std::span<double>(matrix).subspan(k * samples, samples); };
+  const detail::HugePageArray matrix = detail::huge_page_array(count * samples);
+  auto row = [&](std::size_t k) { return std::span<double>(matrix.get() + k * samples, samples); };
   if (config.resample.method == ResampleMethod::fourier) {
     // In order of length, so that beats of one length share its chirp.
     std::vector<std::size_t> by_length(count);
@@ -91,15 +92,20 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
     for (double& v : w) v -= mean;
   }
 
-  // Step 6: align to the sample-wise median waveform.
-  std::vector<double> column(count);
+  // Step 6: align to the sample-wise median waveform. The rows are copied
+  // column by column first, in blocks that stay in cache, so that each
+  // sample's values lie together for the selection.
+  const detail::HugePageArray columns = detail::huge_page_array(count * samples);
   auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
+    const std::size_t height = rows.size();
+    constexpr std::size_t block = 16;
+    for (std::size_t r0 = 0; r0 < height; r0 += block)
+      for (std::size_t s = 0; s < samples; ++s)
+        for (std::size_t r = r0; r < std::min(height, r0 + block); ++r)
+          columns[s * height + r] = matrix[rows[r] * samples + s];
     std::vector<double> out(samples);
-    const std::span<double> values(column.data(), rows.size());
-    for (std::size_t s = 0; s < samples; ++s) {
-      for (std::size_t r = 0; r < rows.size(); ++r) values[r] = matrix[rows[r] * samples + s];
-      out[s] = detail::percentile_in_place(values, 50.0);
-    }
+    for (std::size_t s = 0; s < samples; ++s)
+      out[s] = detail::percentile_in_place(std::span<double>(columns.get() + s * height, height), 50.0);
     return out;
   };
   std::vector<std::size_t> all(count);
@@ -178,9 +184,8 @@ void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& clipped, const
 }
 
 void check_not_flat(std::span<const double> x, const std::string& where) {
-  const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
-  if (x.empty() || *lo == *hi)
-    fail_data(where, x.empty() ? "no samples" : "a flat channel (every sample " + format("%g", *lo) + ")",
+  if (x.empty() || std::all_of(x.begin(), x.end(), [first = x[0]](double v) { return v == first; }))
+    fail_data(where, x.empty() ? "no samples" : "a flat channel (every sample " + format("%g", x[0]) + ")",
               "a signal that varies");
 }
 

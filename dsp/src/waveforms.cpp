@@ -76,6 +76,20 @@ std::vector<double> integrate_periodic(std::span<const double> x, double dt) {
 }  // namespace bcg::dsp
 
 namespace bcg::dsp::detail {
+namespace {
+
+// The least 2^k, 3 x 2^k or 5 x 2^k not below n: fast for FFTW, and few
+// enough sizes that their plans are made once.
+std::size_t fft_friendly_size(std::size_t n) {
+  std::size_t size = 1;
+  while (size < n) size *= 2;
+  for (std::size_t odd : {3, 5})
+    for (std::size_t candidate = odd; candidate < size; candidate *= 2)
+      if (candidate >= n) size = candidate;
+  return size;
+}
+
+}  // namespace
 
 TwoStepFourierResampler::TwoStepFourierResampler(std::size_t middle, std::size_t n) : middle_(middle), n_(n) {}
 
@@ -87,8 +101,7 @@ void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins
   // convolution, circular without wrap-around for k < bins when the FFT size
   // is at least N + bins - 1. j^2 is reduced modulo 2N first, so that the
   // angle stays below 2 pi and the chirp keeps full precision.
-  std::size_t size = 1;
-  while (size < length + bins - 1) size *= 2;
+  const std::size_t size = fft_friendly_size(length + bins - 1);
   chirp_.resize(length);
   const auto period = static_cast<std::uint64_t>(2 * length);
   for (std::size_t j = 0; j < length; ++j) {
@@ -156,9 +169,10 @@ LagFit LagSearch::fit(std::span<const double> w) {
   real_inverse(spectrum_, correlation_);  // c[lag mod size] = sum w[n + lag] r[n]
   LagFit best{0, -INFINITY};
   const long span_w = static_cast<long>(waveform_length_), span_r = static_cast<long>(reference_length_);
+  // Negative lags sit at the end of the circular correlation; in order of lag.
   const long size = static_cast<long>(size_);
   for (long lag = -(span_r - 1); lag <= span_w - 1; ++lag) {
-    const double value = correlation_[static_cast<std::size_t>((lag + size) % size)];
+    const double value = correlation_[static_cast<std::size_t>(lag < 0 ? lag + size : lag)];
     if (value > best.correlation) best = {lag, value};
   }
   best.correlation /= std::sqrt(ww * rr_);
