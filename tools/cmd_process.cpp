@@ -24,7 +24,12 @@ void run_process(const ProcessArgs& args) {
   const dsp::PipelineConfig config = args.pipeline.pipeline_config(settings);
   const std::filesystem::path input = args.file;
   StagedOutput out(args.out, args.force);  // refuses an existing folder before any work
-  const auto recording = acquisition::read(input, args.recording.read_options());
+  // Only the channels the pipeline reads: a night's other channels are never decoded.
+  auto read_options = args.recording.read_options();
+  read_options.only_channels = {config.acc_channel};
+  if (config.reference.kind != dsp::ReferenceKind::peaks && config.reference_channel != config.acc_channel)
+    read_options.only_channels.push_back(config.reference_channel);
+  const auto recording = acquisition::read(input, read_options);
   const auto result = dsp::run(recording, config);
   write_process_outputs(out.path(), input, recording, result, config, settings);
   out.commit();

@@ -316,11 +316,7 @@ void bandpass_in_place(std::vector<double>& x, double fs_hz, const BandpassConfi
   filter_zero_phase(sos, pad, x.data(), x.data(), x.size());
 }
 
-}  // namespace detail
-
-std::vector<double> bandpass(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
-  check_config(fs_hz, config);
-  check_finite(x);
+std::vector<double> bandpassed_copy(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
   const auto sos = design_bandpass(fs_hz, config);
   const std::size_t pad = config.zero_phase ? zero_phase_pad(sos) : 0;
   if (config.zero_phase) check_zero_phase_length(x.size(), pad, config.order);
@@ -333,6 +329,14 @@ std::vector<double> bandpass(std::span<const double> x, double fs_hz, const Band
     filter_run(sos, state, x.data(), y.data(), x.size());
   }
   return y;
+}
+
+}  // namespace detail
+
+std::vector<double> bandpass(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
+  check_config(fs_hz, config);
+  check_finite(x);
+  return detail::bandpassed_copy(x, fs_hz, config);
 }
 
 std::vector<double> bandpass_periodic(std::span<const double> one_period, double fs_hz,

@@ -91,9 +91,9 @@ double robust_amplitude(std::span<const double> x) {
 
 namespace detail {
 
-std::vector<std::size_t> pulse_peaks_of(std::vector<double> smooth, double fs_hz, const PulsePeakConfig& config) {
-  detail::bandpass_in_place(smooth, fs_hz, {.low_hz = config.smooth_low_hz, .high_hz = config.smooth_high_hz,
-                                            .order = 2, .zero_phase = true});
+std::vector<std::size_t> pulse_peaks_of(std::span<const double> pulse, double fs_hz, const PulsePeakConfig& config) {
+  const auto smooth = bandpassed_copy(pulse, fs_hz, {.low_hz = config.smooth_low_hz, .high_hz = config.smooth_high_hz,
+                                                     .order = 2, .zero_phase = true});
   const double amplitude = robust_amplitude(smooth);
   if (!(amplitude > 0)) return {};
   const auto distance = static_cast<std::size_t>(std::ceil(config.min_distance_s * fs_hz));
@@ -103,9 +103,9 @@ std::vector<std::size_t> pulse_peaks_of(std::vector<double> smooth, double fs_hz
                              .wlen = static_cast<std::size_t>(4.0 * fs_hz) | 1u});
 }
 
-std::vector<std::size_t> ecg_r_peaks_of(std::vector<double> band, double fs_hz, const EcgPeakConfig& config) {
-  detail::bandpass_in_place(band, fs_hz, {.low_hz = config.low_hz, .high_hz = config.high_hz, .order = 2,
-                                          .zero_phase = true});
+std::vector<std::size_t> ecg_r_peaks_of(std::span<const double> ecg, double fs_hz, const EcgPeakConfig& config) {
+  const auto band = bandpassed_copy(ecg, fs_hz, {.low_hz = config.low_hz, .high_hz = config.high_hz, .order = 2,
+                                                 .zero_phase = true});
   const std::size_t n = band.size();
   // Derivative (central difference, numpy.gradient), squared.
   std::vector<double> energy(n);
@@ -171,12 +171,12 @@ void check_finite(std::span<const double> x, const char* what) {
 
 std::vector<std::size_t> pulse_peaks(std::span<const double> pulse, double fs_hz, const PulsePeakConfig& config) {
   check_finite(pulse, "pulse");
-  return detail::pulse_peaks_of({pulse.begin(), pulse.end()}, fs_hz, config);
+  return detail::pulse_peaks_of(pulse, fs_hz, config);
 }
 
 std::vector<std::size_t> ecg_r_peaks(std::span<const double> ecg, double fs_hz, const EcgPeakConfig& config) {
   check_finite(ecg, "ECG");
-  return detail::ecg_r_peaks_of({ecg.begin(), ecg.end()}, fs_hz, config);
+  return detail::ecg_r_peaks_of(ecg, fs_hz, config);
 }
 
 }  // namespace bcg::dsp

@@ -1,15 +1,18 @@
-// The detectors taking their input by value, so a long channel is not copied twice.
+// The detectors without the input checks, each band-passing its input into
+// the one copy of a long channel it needs.
 #pragma once
 
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "bcg/dsp.hpp"
 
 namespace bcg::dsp::detail {
 
-std::vector<std::size_t> pulse_peaks_of(std::vector<double> pulse, double fs_hz, const PulsePeakConfig& config);
-std::vector<std::size_t> ecg_r_peaks_of(std::vector<double> ecg, double fs_hz, const EcgPeakConfig& config);
-std::vector<std::size_t> reference_peaks_of(std::vector<double> reference, double fs_hz, const ReferenceConfig& config);
+std::vector<std::size_t> pulse_peaks_of(std::span<const double> pulse, double fs_hz, const PulsePeakConfig& config);
+std::vector<std::size_t> ecg_r_peaks_of(std::span<const double> ecg, double fs_hz, const EcgPeakConfig& config);
+std::vector<std::size_t> reference_peaks_of(std::span<const double> reference, double fs_hz,
+                                            const ReferenceConfig& config);
 
 }  // namespace bcg::dsp::detail

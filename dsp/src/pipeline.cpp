@@ -92,20 +92,23 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
     for (double& v : w) v -= mean;
   }
 
-  // Step 6: align to the sample-wise median waveform. The rows are copied
-  // column by column first, in blocks that stay in cache, so that each
+  // Step 6: align to the sample-wise median waveform. A few samples at a
+  // time, the rows' values are copied column by column, so that each
   // sample's values lie together for the selection.
-  const detail::HugePageArray columns = detail::huge_page_array(count * samples);
+  constexpr std::size_t block = 16;
+  std::vector<double> columns(block * count);
   auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
     const std::size_t height = rows.size();
-    constexpr std::size_t block = 16;
-    for (std::size_t r0 = 0; r0 < height; r0 += block)
-      for (std::size_t s = 0; s < samples; ++s)
-        for (std::size_t r = r0; r < std::min(height, r0 + block); ++r)
-          columns[s * height + r] = matrix[rows[r] * samples + s];
     std::vector<double> out(samples);
-    for (std::size_t s = 0; s < samples; ++s)
-      out[s] = detail::percentile_in_place(std::span<double>(columns.get() + s * height, height), 50.0);
+    for (std::size_t s0 = 0; s0 < samples; s0 += block) {
+      const std::size_t width = std::min(block, samples - s0);
+      for (std::size_t r = 0; r < height; ++r) {
+        const double* from = matrix.get() + rows[r] * samples + s0;
+        for (std::size_t s = 0; s < width; ++s) columns[s * height + r] = from[s];
+      }
+      for (std::size_t s = 0; s < width; ++s)
+        out[s0 + s] = detail::percentile_in_place(std::span<double>(columns.data() + s * height, height), 50.0);
+    }
     return out;
   };
   std::vector<std::size_t> all(count);
@@ -313,10 +316,11 @@ TemplateResult build_template(std::span<const double> filtered, double fs_hz, st
 }
 
 namespace detail {
-std::vector<std::size_t> reference_peaks_of(std::vector<double> reference, double fs_hz, const ReferenceConfig& config) {
+std::vector<std::size_t> reference_peaks_of(std::span<const double> reference, double fs_hz,
+                                            const ReferenceConfig& config) {
   switch (config.kind) {
-    case ReferenceKind::pulse: return pulse_peaks_of(std::move(reference), fs_hz, config.pulse);
-    case ReferenceKind::ecg: return ecg_r_peaks_of(std::move(reference), fs_hz, config.ecg);
+    case ReferenceKind::pulse: return pulse_peaks_of(reference, fs_hz, config.pulse);
+    case ReferenceKind::ecg: return ecg_r_peaks_of(reference, fs_hz, config.ecg);
     case ReferenceKind::peaks: break;
   }
   std::vector<std::size_t> peaks;
@@ -331,7 +335,7 @@ std::vector<std::size_t> reference_peaks_of(std::vector<double> reference, doubl
 }  // namespace detail
 
 std::vector<std::size_t> reference_peaks(std::span<const double> reference, double fs_hz, const ReferenceConfig& config) {
-  return detail::reference_peaks_of({reference.begin(), reference.end()}, fs_hz, config);
+  return detail::reference_peaks_of(reference, fs_hz, config);
 }
 
 TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config) {
@@ -370,11 +374,18 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
                                " samples",
                 "the rate and length of '" + acc_channel.name + "' (" + format("%g Hz", fs) + ", " +
                     std::to_string(acc_channel.samples.size()) + " samples)");
-    std::vector<double> reference = ref_channel.samples;
-    std::vector<std::uint8_t> gaps;
-    fill_gaps(reference, gaps, ref_where);
+    // The channel itself unless it has gaps to fill: the detector band-passes
+    // it into the one copy it needs.
+    std::span<const double> reference = ref_channel.samples;
+    std::vector<double> filled;
+    if (std::any_of(reference.begin(), reference.end(), [](double v) { return !std::isfinite(v); })) {
+      filled = ref_channel.samples;
+      std::vector<std::uint8_t> gaps;
+      fill_gaps(filled, gaps, ref_where);
+      reference = filled;
+    }
     check_not_flat(reference, ref_where);
-    peaks = detail::reference_peaks_of(std::move(reference), fs, config.reference);
+    peaks = detail::reference_peaks_of(reference, fs, config.reference);
   }
   detail::bandpass_in_place(acc.samples, fs, config.bandpass);
   auto result = build_template(acc.samples, fs, acc.clipped, peaks, config);
