@@ -1,6 +1,8 @@
 // Reading a 10-minute, 4-channel float32 WAV at 1 kHz (2.4 million samples,
-// 9.6 MB): the target is under 20 ms. Run build/bin/bench_acquisition_sound.
+// 9.6 MB): the target is under 20 ms. Run
+//   build/bin/bench_acquisition_sound --benchmark_repetitions=7 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 #include <sndfile.h>
 #include <unistd.h>
 
@@ -49,6 +51,30 @@ void BM_ReadFloatWav_10min_4ch_1kHz(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 4 * 600'000);
 }
 BENCHMARK(BM_ReadFloatWav_10min_4ch_1kHz)->Unit(benchmark::kMillisecond);
+
+// The same file with ReadOptions::only_channels naming two of its channels:
+// every frame is still decoded, only two channels are kept as doubles.
+void BM_ReadFloatWav_10min_2of4ch_1kHz(benchmark::State& state) {
+  static const TemporaryWav wav(4, 1000, 600.0);
+  bcg::acquisition::ReadOptions options;
+  options.only_channels = {"channel_2", "channel_4"};
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    auto rec = bcg::acquisition::read(wav.path(), options);
+    samples = rec.channels.size() * rec.channels.front().samples.size();
+    benchmark::DoNotOptimize(rec.channels.data());
+    // Two 4.8 MB vectors fall under glibc's raised mmap threshold and would be
+    // served again from pages the last iteration touched; give them back so
+    // that each read gets fresh memory, as a program reading once does.
+    state.PauseTiming();
+    rec = {};
+    ::malloc_trim(0);
+    state.ResumeTiming();
+  }
+  state.counters["samples"] = double(samples);
+  state.SetItemsProcessed(state.iterations() * 2 * 600'000);
+}
+BENCHMARK(BM_ReadFloatWav_10min_2of4ch_1kHz)->Unit(benchmark::kMillisecond);
 
 // The floor under the case above: four fresh 600,000-sample vectors, filled.
 // On a virtual machine most of the reading time is this first touch of new

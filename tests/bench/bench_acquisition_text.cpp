@@ -2,7 +2,9 @@
 // as CSV at full precision (%.17g, 55 MB) and at the precision exports
 // usually carry (time in ms steps, 8 significant digits: about 28 MB), and as
 // a LabChart text export.
-//   build/bin/bench_acquisition_text --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+//   build/bin/bench_acquisition_text --benchmark_repetitions=7 --benchmark_report_aggregates_only=true
+// The CSV target is under 100 ms for the 28 MB case. Files over 1 MiB of rows
+// are parsed on two threads, so a machine busy with other work shows it here.
 #include <benchmark/benchmark.h>
 
 #include <unistd.h>
