@@ -28,9 +28,12 @@ struct PipelineOptions {
   dsp::PipelineConfig pipeline_config(DspSettings& settings) const;
 };
 
-/// Writes the outputs of `bcg process` for `result` into `dir`.
+/// Writes the outputs of `bcg process` for `result` into `dir`. `input_sha256`
+/// is the input's acquisition::file_sha256 when the caller has it already
+/// (empty: computed here).
 void write_process_outputs(const std::filesystem::path& dir, const std::filesystem::path& input,
                            const acquisition::Recording& recording, const dsp::TemplateResult& result,
-                           const dsp::PipelineConfig& config, const DspSettings& settings);
+                           const dsp::PipelineConfig& config, const DspSettings& settings,
+                           const std::string& input_sha256 = {});
 
 }  // namespace bcg::tools

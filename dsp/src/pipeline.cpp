@@ -1,6 +1,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <future>
 #include <numeric>
 
 #include "bcg/dsp.hpp"
@@ -345,28 +347,13 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
   const std::string acc_where = source + ": channel '" + acc_channel.name + "'";
   const double fs = acc_channel.rate_hz;
   if (!(fs > 0)) fail_data(acc_where, format("a rate of %g Hz", fs), "a positive sample rate");
-  auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
-  fill_gaps(acc.samples, acc.clipped, acc_where);
-  check_not_flat(acc.samples, acc_where);
-  if (acc.clipped_fraction > 0.5)
-    fail_data(acc_where, format("%.0f%% of the samples clipped (saturated)", 100 * acc.clipped_fraction),
-              "a channel within its range most of the time");
-  const double min_duration = config.outliers.max_beat_s * double(config.outliers.min_beats + 1);
-  if (acc_channel.duration_s() < 2.0 * config.outliers.min_beat_s * double(config.outliers.min_beats) ||
-      acc.samples.size() < 64)
-    fail_data(acc_where, format("a recording of %.1f s", acc_channel.duration_s()),
-              "at least a few beats: " + std::to_string(config.outliers.min_beats) + " beats need about " +
-                  format("%.0f s", std::min(min_duration, 12.0 * double(config.outliers.min_beats) / 10.0)) +
-                  " or more");
 
-  std::vector<std::size_t> peaks;
-  if (config.reference.kind == ReferenceKind::peaks) {
-    peaks = reference_peaks({}, fs, config.reference);
-    for (std::size_t k = 0; k < peaks.size(); ++k)
-      if (peaks[k] >= acc.samples.size() || (k > 0 && peaks[k] <= peaks[k - 1]))
-        fail_data("peak time " + std::to_string(k + 1), format("%.6g s", config.reference.peak_times_s[k]),
-                  "increasing times within the recording's " + format("%.3f s", acc_channel.duration_s()));
-  } else {
+  // The reference peaks need nothing of the acceleration: they are found on a
+  // second thread while the acceleration is calibrated and filtered. Errors
+  // are reported in the order the steps had one after the other: the
+  // acceleration's checks, then the reference's, then the acceleration's filter.
+  auto find_peaks_of_reference = [&]() -> std::vector<std::size_t> {
+    if (config.reference.kind == ReferenceKind::peaks) return reference_peaks({}, fs, config.reference);
     const auto& ref_channel = recording.channel(config.reference_channel);
     const std::string ref_where = source + ": channel '" + ref_channel.name + "'";
     if (std::abs(ref_channel.rate_hz - fs) > 1e-9 * fs || ref_channel.samples.size() != acc_channel.samples.size())
@@ -385,9 +372,36 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
       reference = filled;
     }
     check_not_flat(reference, ref_where);
-    peaks = detail::reference_peaks_of(reference, fs, config.reference);
+    return detail::reference_peaks_of(reference, fs, config.reference);
+  };
+  auto reference_search = std::async(std::launch::async, find_peaks_of_reference);
+
+  auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
+  fill_gaps(acc.samples, acc.clipped, acc_where);
+  check_not_flat(acc.samples, acc_where);
+  if (acc.clipped_fraction > 0.5)
+    fail_data(acc_where, format("%.0f%% of the samples clipped (saturated)", 100 * acc.clipped_fraction),
+              "a channel within its range most of the time");
+  const double min_duration = config.outliers.max_beat_s * double(config.outliers.min_beats + 1);
+  if (acc_channel.duration_s() < 2.0 * config.outliers.min_beat_s * double(config.outliers.min_beats) ||
+      acc.samples.size() < 64)
+    fail_data(acc_where, format("a recording of %.1f s", acc_channel.duration_s()),
+              "at least a few beats: " + std::to_string(config.outliers.min_beats) + " beats need about " +
+                  format("%.0f s", std::min(min_duration, 12.0 * double(config.outliers.min_beats) / 10.0)) +
+                  " or more");
+  std::exception_ptr filter_error;
+  try {
+    detail::bandpass_in_place(acc.samples, fs, config.bandpass);
+  } catch (...) {
+    filter_error = std::current_exception();
   }
-  detail::bandpass_in_place(acc.samples, fs, config.bandpass);
+  const std::vector<std::size_t> peaks = reference_search.get();
+  if (config.reference.kind == ReferenceKind::peaks)
+    for (std::size_t k = 0; k < peaks.size(); ++k)
+      if (peaks[k] >= acc.samples.size() || (k > 0 && peaks[k] <= peaks[k - 1]))
+        fail_data("peak time " + std::to_string(k + 1), format("%.6g s", config.reference.peak_times_s[k]),
+                  "increasing times within the recording's " + format("%.3f s", acc_channel.duration_s()));
+  if (filter_error) std::rethrow_exception(filter_error);
   auto result = build_template(acc.samples, fs, acc.clipped, peaks, config);
   result.unit = acc.unit;
   result.calibrated = acc.calibrated;
