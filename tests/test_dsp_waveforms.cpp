@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "bcg/dsp/waveforms.hpp"
+#include "waveforms_internal.hpp"
 #include "test_dsp_support.hpp"
 
 namespace {
@@ -22,6 +24,29 @@ TEST(DspWaveforms, FourierResampleEqualsScipy) {
     const auto y = bcg::dsp::resample_fourier(x, c["n"]);
     EXPECT_LE(bcg::test::max_abs_difference(y, expected), 1e-10 * bcg::test::peak_abs(expected))
         << x.size() << " -> " << c["n"];
+  }
+}
+
+// The pipeline's one-transform resampling against the two resamplings it
+// stands for (each checked against scipy above): beats shorter and longer
+// than the median length, equal to it, of even and odd lengths, with the
+// cycle shorter, longer or equal, so that every Nyquist-bin case is met.
+TEST(DspWaveforms, TwoStepResamplerEqualsResamplingTwice) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (std::size_t middle : {7u, 8u, 797u, 800u}) {
+    for (std::size_t n : {6u, 8u, 797u, 800u, 801u}) {
+      bcg::dsp::detail::TwoStepFourierResampler resampler(middle, n);
+      for (std::size_t length : {1u, 2u, 5u, 6u, 7u, 8u, 9u, 12u, 400u, 797u, 800u, 801u, 1499u, 1500u}) {
+        std::vector<double> x(length);
+        for (double& v : x) v = gauss(rng);
+        const auto expected = bcg::dsp::resample_fourier(bcg::dsp::resample_fourier(x, middle), n);
+        std::vector<double> got(n);
+        resampler.resample(x, got);
+        EXPECT_LE(bcg::test::max_abs_difference(got, expected), 1e-12 * bcg::test::peak_abs(expected))
+            << length << " -> " << middle << " -> " << n;
+      }
+    }
   }
 }
 
