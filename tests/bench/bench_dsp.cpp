@@ -1,6 +1,8 @@
 // The dsp pipeline's cost after reading: band-pass alone, and the whole run on
-// a synthetic 10-minute 1 kHz recording (tests/test_dsp_synthetic.hpp).
-//   build/bin/bench_dsp --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// a synthetic 10-minute 1 kHz recording (tests/test_dsp_synthetic.hpp). Fresh
+// memory faults slowly on a virtual machine, so the first repetitions can be
+// slower; on a shared machine compare medians (CPU time as well as wall time).
+//   build/bin/bench_dsp --benchmark_repetitions=7 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include "bcg/dsp.hpp"
