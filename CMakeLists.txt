@@ -44,7 +44,10 @@ find_package(SUNDIALS 6.4 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(OpenSSL REQUIRED)  # SHA-256 of inputs, for provenance
+# SHA-256 of inputs, for provenance: Nettle, linked statically when its
+# archive is there (a shared libcrypto cost every command 6 ms of start-up).
+find_library(NETTLE_LIBRARY NAMES libnettle.a nettle REQUIRED)
+find_path(NETTLE_INCLUDE_DIR nettle/sha2.h REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Random's Sobol sequence, Boost.Math's normal quantile
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)

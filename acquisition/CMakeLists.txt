@@ -10,12 +10,12 @@ add_library(bcg_acquisition ${BCG_ACQUISITION_SOURCES})
 target_include_directories(bcg_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bcg_acquisition PUBLIC bcg_error
-  PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json PkgConfig::SNDFILE ZLIB::ZLIB edflib::edflib Threads::Threads
+  PRIVATE ${NETTLE_LIBRARY} nlohmann_json::nlohmann_json PkgConfig::SNDFILE ZLIB::ZLIB edflib::edflib Threads::Threads
           ${CMAKE_DL_LIBS})
 
 # libmatio is opened at run time by its soname (src/mat.cpp says why), so it
 # is found here for its header and its soname, not linked.
-target_include_directories(bcg_acquisition PRIVATE ${MATIO_INCLUDE_DIRS})
+target_include_directories(bcg_acquisition PRIVATE ${MATIO_INCLUDE_DIRS} ${NETTLE_INCLUDE_DIR})
 find_library(BCG_MATIO_FILE NAMES matio HINTS ${MATIO_LIBRARY_DIRS} REQUIRED)
 execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${BCG_MATIO_FILE} OUTPUT_VARIABLE matio_headers ERROR_QUIET)
 if(matio_headers MATCHES "SONAME +([^ \n]+)")
