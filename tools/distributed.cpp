@@ -10,7 +10,12 @@
 #include <thread>
 
 #ifdef BCG_WITH_MPI
-#include <mpi.h>
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "mpi/transport.hpp"
 #endif
 
 #include "bcg/error.hpp"
@@ -36,6 +41,22 @@ void run_locally(const std::vector<std::size_t>& pending, unsigned threads, cons
 }
 
 #ifdef BCG_WITH_MPI
+// bcg-mpi.so, beside this executable, opened on first use (mpi/transport.hpp says why).
+const BcgMpiTransport& mpi() {
+  static const BcgMpiTransport* transport = [] {
+    std::error_code ec;
+    const std::filesystem::path module = std::filesystem::read_symlink("/proc/self/exe", ec).parent_path() / "bcg-mpi.so";
+    void* handle = ec ? nullptr : ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+    const char* why = handle ? nullptr : ::dlerror();
+    auto* entry = handle ? reinterpret_cast<BcgMpiTransportEntry>(::dlsym(handle, "bcg_mpi_transport")) : nullptr;
+    if (!entry)
+      fail_data(module.string(), std::string("a module that cannot be loaded (") + (why ? why : "no bcg_mpi_transport") + ")",
+                "the MPI module built with this bcg, in the same folder");
+    return entry();
+  }();
+  return *transport;
+}
+
 constexpr int results_tag = 1;  // worker -> rank 0: finished runs, and how many more it wants
 constexpr int work_tag = 2;     // rank 0 -> worker: run numbers (none: stop)
 
@@ -87,14 +108,12 @@ class Unpacker {
   std::size_t at_ = 0;
 };
 
+constexpr int any_rank = -1;
+
 std::vector<char> receive_bytes(int source, int tag, int& from) {
-  MPI_Status status;
-  MPI_Probe(source, tag, MPI_COMM_WORLD, &status);
-  int count = 0;
-  MPI_Get_count(&status, MPI_BYTE, &count);
-  std::vector<char> bytes(static_cast<std::size_t>(count));
-  MPI_Recv(bytes.data(), count, MPI_BYTE, status.MPI_SOURCE, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-  from = status.MPI_SOURCE;
+  const std::uint64_t count = mpi().probe(source, tag, &from);
+  std::vector<char> bytes(count);
+  mpi().receive(bytes.data(), count, from, tag);
   return bytes;
 }
 
@@ -130,14 +149,12 @@ void coordinate(int size, const std::vector<std::size_t>& pending, unsigned thre
   // gently so as not to take a core from the local threads.
   int active = size - 1;
   while (active > 0) {
-    int arrived = 0;
-    MPI_Iprobe(MPI_ANY_SOURCE, results_tag, MPI_COMM_WORLD, &arrived, MPI_STATUS_IGNORE);
-    if (!arrived) {
+    if (!mpi().poll(results_tag)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
       continue;
     }
     int from = 0;
-    const std::vector<char> bytes = receive_bytes(MPI_ANY_SOURCE, results_tag, from);
+    const std::vector<char> bytes = receive_bytes(any_rank, results_tag, from);
     Unpacker in(bytes);
     const auto wanted = in.get<std::uint64_t>();
     const auto count = in.get<std::uint64_t>();
@@ -152,8 +169,7 @@ void coordinate(int size, const std::vector<std::size_t>& pending, unsigned thre
       if (k >= pending.size()) break;
       batch.push_back(pending[k]);
     }
-    MPI_Send(batch.data(), static_cast<int>(batch.size() * sizeof(std::uint64_t)), MPI_BYTE, from, work_tag,
-             MPI_COMM_WORLD);
+    mpi().send(batch.data(), batch.size() * sizeof(std::uint64_t), from, work_tag);
     if (batch.empty()) --active;
   }
   local.join();
@@ -167,7 +183,7 @@ void work(unsigned threads, const Ranks::Evaluate& evaluate) {
   out.put(wanted);
   out.put<std::uint64_t>(0);
   for (;;) {
-    MPI_Send(out.bytes.data(), static_cast<int>(out.bytes.size()), MPI_BYTE, 0, results_tag, MPI_COMM_WORLD);
+    mpi().send(out.bytes.data(), out.bytes.size(), 0, results_tag);
     int from = 0;
     const std::vector<char> bytes = receive_bytes(0, work_tag, from);
     // An empty batch is the stop message (and memcpy may not take its null data).
@@ -205,16 +221,9 @@ Ranks::Ranks(bool required) {
   const int launched = launcher_size();
 #ifdef BCG_WITH_MPI
   if (!required && launched == 0) return;
-  int provided = 0;
-  if (MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
+  if (mpi().start(&rank_, &size_, &local_size_) != 0)
     fail_data("MPI", "MPI_Init failing", "an MPI launch (mpirun or srun) that works");
   started_ = true;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
-  MPI_Comm_size(MPI_COMM_WORLD, &size_);
-  MPI_Comm local;
-  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &local);
-  MPI_Comm_size(local, &local_size_);
-  MPI_Comm_free(&local);
 #else
   if (required)
     fail_usage("--mpi", "a bcg built without MPI", "a build with OpenMPI (Debian libopenmpi-dev) installed, or no --mpi");
@@ -226,7 +235,7 @@ Ranks::Ranks(bool required) {
 
 Ranks::~Ranks() {
 #ifdef BCG_WITH_MPI
-  if (started_) MPI_Finalize();
+  if (started_) mpi().stop();
 #endif
 }
 
@@ -234,9 +243,9 @@ std::string Ranks::share(const std::string& text) const {
 #ifdef BCG_WITH_MPI
   if (size_ > 1) {
     std::uint64_t length = text.size();
-    MPI_Bcast(&length, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    mpi().broadcast(&length, sizeof length);
     std::string out = rank_ == 0 ? text : std::string(length, '\0');
-    MPI_Bcast(out.data(), static_cast<int>(length), MPI_CHAR, 0, MPI_COMM_WORLD);
+    mpi().broadcast(out.data(), length);
     return out;
   }
 #endif
@@ -246,9 +255,9 @@ std::string Ranks::share(const std::string& text) const {
 void Ranks::agree(int exit_code) const {
 #ifdef BCG_WITH_MPI
   if (size_ > 1) {
-    MPI_Bcast(&exit_code, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    mpi().broadcast(&exit_code, sizeof exit_code);
     if (rank_ != 0 && exit_code != 0) {
-      MPI_Finalize();
+      mpi().stop();
       std::exit(exit_code);  // rank 0 prints the one message
     }
   }
