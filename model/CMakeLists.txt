@@ -7,7 +7,7 @@ add_library(bcg_model ${BCG_MODEL_SOURCES})
 target_include_directories(bcg_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bcg_model PUBLIC bcg_error
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense
+  PRIVATE SUNDIALS::cvode_static SUNDIALS::nvecserial_static SUNDIALS::sunmatrixdense_static
           Eigen3::Eigen tomlplusplus::tomlplusplus Boost::headers)
 
 # The built-in netlist, compiled in as a string literal (re-generated when it changes).
