@@ -25,7 +25,8 @@ void BM_Pipeline10min(benchmark::State& state) {
   const auto& rec = ten_minutes().recording;
   for (auto _ : state) benchmark::DoNotOptimize(bcg::dsp::run(rec, {}));
 }
-BENCHMARK(BM_Pipeline10min)->Unit(benchmark::kMillisecond);
+// dsp::run finds the reference peaks on a second thread: CPU time counts both.
+BENCHMARK(BM_Pipeline10min)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_Pipeline10minLinear(benchmark::State& state) {
   const auto& rec = ten_minutes().recording;
@@ -33,6 +34,6 @@ void BM_Pipeline10minLinear(benchmark::State& state) {
   config.resample.method = bcg::dsp::ResampleMethod::linear;
   for (auto _ : state) benchmark::DoNotOptimize(bcg::dsp::run(rec, config));
 }
-BENCHMARK(BM_Pipeline10minLinear)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Pipeline10minLinear)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
