@@ -102,7 +102,11 @@ void write_simulation_csv(const std::filesystem::path& path, const model::Simula
   for (const auto& b : sim.branch_names) out += ",Q_" + b + "_ml_s";
   for (const auto& n : sim.node_names) out += ",P_" + n + "_mmHg";
   out += ",fD_g_cm,fV_g_cm_s,fA_dyne,fV_exact_g_cm_s,fA_exact_dyne,fA_filtered_dyne\n";
-  out.reserve(out.size() + range.count * 24 * (2 * sim.node_names.size() + sim.branch_names.size() + 7));
+  // Written 64 KiB at a time: a fresh process faults in every page of a
+  // buffer as large as the file (0.75 MB), and page faults are slow here.
+  std::ofstream file(path, std::ios::binary);
+  constexpr std::size_t block = std::size_t(1) << 16;
+  out.reserve(block + 32 * (2 * sim.node_names.size() + sim.branch_names.size() + 7));
   for (std::size_t r = 0; r < range.count; ++r) {
     const std::size_t i = range.first + r;
     append_number(out, static_cast<double>(r) * sim.dt);
@@ -120,8 +124,14 @@ void write_simulation_csv(const std::filesystem::path& path, const model::Simula
     column(sim.fA_exact_dyne[i]);
     column(filtered[r]);
     out += '\n';
+    if (out.size() >= block) {
+      file.write(out.data(), std::streamsize(out.size()));
+      out.clear();
+    }
   }
-  write_text_file(path, out);
+  file.write(out.data(), std::streamsize(out.size()));
+  file.close();
+  if (!file) fail_data(path.string(), "a file that cannot be written", "a writable output folder");
 }
 
 void write_parameters_toml(const std::filesystem::path& path, const model::Circuit& circuit,
