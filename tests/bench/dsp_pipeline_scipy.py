@@ -6,6 +6,12 @@ and speed with the C++ program on the same CSV (columns t_s, acc_y_m_s2, pulse_V
     time build/bin/bcg process night.csv --out run
     time /usr/bin/python3 tests/bench/dsp_pipeline_scipy.py night.csv template_scipy.csv
 
+A CSV of that layout from a float WAV of `bcg synth` (acc_y in V at 1000 mV/g,
+less its median, in m/s^2; the pulse in V):
+
+    build/bin/bcg synth --out ten.wav --minutes 10 --seed 3
+    /usr/bin/python3 tests/bench/dsp_pipeline_scipy.py --csv-from ten.wav ten.csv
+
 Defaults as bcg's: butter(4, [0.7, 15]) + sosfiltfilt; pulse peaks on a
 0.5-8 Hz (order 2) copy, distance 0.35 s, prominence 0.5 x 2 sqrt 2 x 1.4826 MAD,
 wlen 4 s; beats 0.4-1.5 s; RMS rule k = 5; resample to the median length then
@@ -54,5 +60,26 @@ def main(path, out):
     print("beats %d, kept %d" % (len(starts), len(kept)))
 
 
+def csv_from_wav(path, out):
+    raw = open(path, "rb").read()
+    position, channels, data = 12, None, None
+    while position < len(raw):
+        name, size = raw[position:position + 4], int.from_bytes(raw[position + 4:position + 8], "little")
+        body = raw[position + 8:position + 8 + size]
+        if name == b"fmt ":
+            channels = int.from_bytes(body[2:4], "little")
+        if name == b"data":
+            data = body
+        position += 8 + size + (size & 1)
+    x = np.frombuffer(data, dtype="<f4").reshape(-1, channels).astype(float)
+    acc = (x[:, 1] - np.median(x[:, 1])) * 9.80665
+    t = np.arange(len(x)) / 1000.0
+    np.savetxt(out, np.column_stack([t, acc, x[:, 3]]), delimiter=",", header="t_s,acc_y_m_s2,pulse_V",
+               comments="", fmt=["%.3f", "%.9g", "%.9g"])
+
+
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    if sys.argv[1] == "--csv-from":
+        csv_from_wav(sys.argv[2], sys.argv[3])
+    else:
+        main(sys.argv[1], sys.argv[2])
