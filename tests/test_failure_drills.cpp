@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -428,8 +429,18 @@ TEST_F(Drills, InputChangingBetweenOpensIsHarmless) {
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
     Child child({"info", fifo.string()});
     for (const std::string* bytes : {&whole, &second}) {
-      const int fd = ::open(fifo.c_str(), O_WRONLY);
-      ASSERT_GE(fd, 0);
+      // bcg may be done after one open (a refusal of what it read first):
+      // wait for a reader only while bcg runs.
+      int fd = -1;
+      for (;;) {
+        fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+        if (fd >= 0 || errno != ENXIO) break;
+        siginfo_t state{};
+        if (::waitid(P_PID, id_t(child.pid()), &state, WEXITED | WNOHANG | WNOWAIT) == 0 && state.si_pid != 0) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      if (fd < 0) break;  // bcg has exited
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
       [[maybe_unused]] const auto written = ::write(fd, bytes->data(), bytes->size());  // EPIPE once bcg has its head
       ::close(fd);
     }
