@@ -8,6 +8,8 @@
 #include <numbers>
 #include <string>
 
+#include <unsupported/Eigen/FFT>
+
 #include "bcg/error.hpp"
 #include "fft.hpp"
 #include "filter_internal.hpp"
@@ -345,7 +347,14 @@ std::vector<double> bandpass_periodic(std::span<const double> one_period, double
   check_finite(one_period);
   const std::size_t n = one_period.size();
   if (n < 2) fail_data("periodic signal", std::to_string(n) + " samples", "at least 2 samples in a period");
-  std::vector<Complex> spectrum = detail::real_forward(one_period);
+  // One transform each way of one period, with Eigen's FFT (kissfft), which
+  // needs no plan: FFTW's planner takes about 5 ms at its first use in a
+  // process, more than bcg simulate spends on everything else but start-up.
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  const std::vector<double> period(one_period.begin(), one_period.end());
+  std::vector<Complex> spectrum;
+  fft.fwd(spectrum, period);
   for (std::size_t k = 0; k < spectrum.size(); ++k) {
     const Complex z_inv = std::exp(Complex(0, -2 * std::numbers::pi * double(k) / double(n)));
     Complex h = 1.0;
@@ -353,7 +362,9 @@ std::vector<double> bandpass_periodic(std::span<const double> one_period, double
       h *= (c[0] + c[1] * z_inv + c[2] * z_inv * z_inv) / (c[3] + c[4] * z_inv + c[5] * z_inv * z_inv);
     spectrum[k] *= config.zero_phase ? Complex(std::norm(h), 0.0) : h;
   }
-  return detail::real_inverse(spectrum, n);
+  std::vector<double> filtered;
+  fft.inv(filtered, spectrum, static_cast<Eigen::Index>(n));
+  return filtered;
 }
 
 }  // namespace bcg::dsp
