@@ -1,5 +1,6 @@
 #include "sundials_kernels.hpp"
 
+#include <array>
 #include <cmath>
 #include <memory>
 #include <new>
@@ -149,7 +150,9 @@ int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
     }
     return 0;
   }
-  std::vector<const double*> columns(static_cast<std::size_t>(count));  // element by element
+  // Element by element (no allocation: this is called from C).
+  std::array<const double*, 64> columns;
+  if (count > static_cast<int>(columns.size())) return -1;  // CVODE combines at most 13 vectors
   for (int k = 0; k < count; ++k) columns[static_cast<std::size_t>(k)] = data(X[k]);
   for (sunindextype i = 0; i < n; ++i) {
     double sum = c[0] * columns[0][i];
@@ -190,7 +193,7 @@ int zero_matrix(SUNMatrix A) {
 
 int copy_matrix(SUNMatrix A, SUNMatrix B) {
   if (SUNDenseMatrix_Rows(A) != SUNDenseMatrix_Rows(B) || SUNDenseMatrix_Columns(A) != SUNDenseMatrix_Columns(B))
-    return 1;  // SUNMAT_ILL_INPUT's sign: CVODE only checks for non-zero
+    return SUNMAT_ILL_INPUT;
   const double* a = SUNDenseMatrix_Data(A);
   double* b = SUNDenseMatrix_Data(B);
   for (sunindextype i = 0, n = entries(A); i < n; ++i) b[i] = a[i];
