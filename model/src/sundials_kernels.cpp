@@ -15,10 +15,9 @@ namespace {
 
 // An output may be one of the inputs (z = x), never a part of one: each
 // element is read before it is written, so these loops are safe to
-// vectorise, which the compiler cannot prove alone.
-#if defined(__clang__)
-#define BCG_ELEMENTWISE _Pragma("clang loop vectorize(assume_safety)")
-#elif defined(__GNUC__)
+// vectorise, which GCC cannot prove alone. (Clang checks at run time, and
+// warns about such a hint where it does not vectorise, as at -O1.)
+#if defined(__GNUC__) && !defined(__clang__)
 #define BCG_ELEMENTWISE _Pragma("GCC ivdep")
 #else
 #define BCG_ELEMENTWISE
