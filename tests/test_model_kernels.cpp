@@ -65,8 +65,9 @@ TEST(ModelKernels, VectorOperationsEqualTheSerialVectorsBitForBit) {
       op(t.compiled());
       t.expect_equal(what);
     };
-    for (const auto& [a, b] : {std::pair{0.7, -1.3}, {1.0, 1.0}, {1.0, -1.0}, {-1.0, 1.0}, {0.3, 0.3}, {0.3, -0.3},
-                               {1.0, 2.5}, {2.5, 1.0}, {-1.0, 2.5}, {2.5, -1.0}, {0.0, 1.7}}) {
+    for (const auto& scalars : {std::pair{0.7, -1.3}, {1.0, 1.0}, {1.0, -1.0}, {-1.0, 1.0}, {0.3, 0.3}, {0.3, -0.3},
+                                {1.0, 2.5}, {2.5, 1.0}, {-1.0, 2.5}, {2.5, -1.0}, {0.0, 1.7}}) {
+      const double a = scalars.first, b = scalars.second;  // (clang 14 cannot capture structured bindings)
       both("linear sum", [&](N_Vector* v) { N_VLinearSum(a, v[0], b, v[1], v[2]); });
       both("linear sum into y", [&](N_Vector* v) { N_VLinearSum(a, v[0], b, v[1], v[1]); });
       both("linear sum into x", [&](N_Vector* v) { N_VLinearSum(a, v[0], b, v[1], v[0]); });
