@@ -30,7 +30,7 @@ if(BCG_SANITIZE)
 endif()
 if(BCG_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "BCG_BUILD_FUZZERS needs clang (libFuzzer): use the fuzz preset")
+    message(FATAL_ERROR "BCG_BUILD_FUZZERS needs clang (libFuzzer): use the asan preset")
   endif()
   # Coverage for libFuzzer in every library; the harnesses add the fuzzer's main.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer

@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer harnesses (the fuzz preset: clang, ASan + UBSan, in
-# build-fuzz/) and runs each parser's harness from its seeds, two at a time.
+# Builds the libFuzzer harnesses (the asan preset: clang, ASan + UBSan, in
+# build-asan/, the build that also runs the sanitizer test suite) and runs
+# each parser's harness from its seeds, two at a time.
 #   tools/fuzz.sh                  every harness for 30 s
 #   tools/fuzz.sh 3600             every harness for an hour
 #   tools/fuzz.sh 600 csv mat      only these, 10 minutes each
+#   tools/fuzz.sh install          only install clang and its libFuzzer runtime
 # A finding (crash, sanitizer report, leak, out-of-memory, timeout) stops its
-# harness and is saved as build-fuzz/findings/<parser>/<kind>-<hash>; fix the
+# harness and is saved as build-asan/findings/<parser>/<kind>-<hash>; fix the
 # parser and add the input to tests/fuzz/regressions/<parser>/, which the
 # ordinary test test_fuzz_regressions replays. Inputs that reach new code are
-# kept in build-fuzz/corpus/<parser>/ for the next run (not committed).
+# kept in build-asan/corpus/<parser>/ for the next run (not committed).
 # Exits 1 when any harness found something.
 set -euo pipefail
 
@@ -18,7 +20,8 @@ cd "$root"
 seconds=${1:-30}
 shift || true
 case "$seconds" in
-  ''|*[!0-9]*) echo "usage: tools/fuzz.sh [SECONDS [PARSER...]]" >&2; exit 2 ;;
+  install) ;;
+  ''|*[!0-9]*) echo "usage: tools/fuzz.sh [SECONDS [PARSER...]] | tools/fuzz.sh install" >&2; exit 2 ;;
 esac
 
 # clang and its libFuzzer runtime, from Debian, when missing.
@@ -33,9 +36,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -q
   "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
+[ "$seconds" = install ] && exit 0
 
-cmake --preset fuzz >/dev/null
-cmake --build --preset fuzz -j "$(nproc 2>/dev/null || echo 2)"
+[ -f build-asan/CMakeCache.txt ] || cmake --preset asan >/dev/null
+cmake --build --preset fuzzers -j "$(nproc 2>/dev/null || echo 2)"
 
 if [ $# -gt 0 ]; then
   parsers=("$@")
@@ -47,7 +51,7 @@ else
   done
 fi
 
-out=build-fuzz
+out=build-asan
 mkdir -p "$out/logs"
 run_one() {
   local parser=$1 seconds=$2 out=$3
