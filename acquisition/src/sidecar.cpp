@@ -141,6 +141,11 @@ void apply_sidecar(Recording& recording, const std::filesystem::path& path, cons
     if (const auto colon = message.rfind(": "); colon != std::string::npos) message = message.substr(colon + 2);
     fail_data(file + ":" + line_and_column(text, e.byte > 0 ? e.byte - 1 : 0), "malformed JSON (" + message + ")",
               "a JSON sidecar {\"channels\": [{\"name\", \"unit\", \"scale\", \"offset\"}, ...]}");
+  } catch (const json::exception& e) {  // such as a number beyond double's range (1e3008)
+    std::string message = e.what();
+    if (const auto bracket = message.find("] "); bracket != std::string::npos) message = message.substr(bracket + 2);
+    fail_data(file, "JSON it cannot hold (" + message + ")",
+              "a JSON sidecar with numbers a double can hold {\"channels\": [{\"name\", \"unit\", \"scale\", \"offset\"}, ...]}");
   }
   apply(recording, root, file, options);
 }
