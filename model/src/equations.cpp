@@ -84,12 +84,6 @@ void activation_and_rate(double phase_s, double q, const CompiledCircuit& c, dou
   rate = 0.5 * q * ((1.0 - ta * ta) - (1.0 - tb * tb));
 }
 
-double activation_rate_of_change(double phase_s, double q, const CompiledCircuit& c) {
-  double a = 0, rate = 0;
-  activation_and_rate(phase_s, q, c, a, rate);
-  return rate;
-}
-
 namespace {
 
 bool conducts(const CompiledCircuit::BranchValues& b, std::uint32_t open_valves) {
@@ -163,26 +157,28 @@ void add_scaled(const std::vector<ModeSystem::Entry>& entries, double a, const d
   for (const auto& e : entries) out[e.row] += a * (x ? e.value * x[e.col] : e.value);
 }
 
+// out += sum_c a_c (M_c x + v_c): the activation terms of y', of d(y')/dt
+// (with da/dt for a) and of the valve drives.
+void add_activation_terms(const std::vector<std::vector<ModeSystem::Entry>>& M,
+                          const std::vector<std::vector<ModeSystem::Entry>>& v, std::span<const double> a,
+                          const double* x, double* out) {
+  for (std::size_t c = 0; c < M.size(); ++c) {
+    if (a[c] == 0.0) continue;
+    add_scaled(M[c], a[c], x, out);
+    add_scaled(v[c], a[c], nullptr, out);
+  }
+}
+
 }  // namespace
 
 void ModeSystem::derivative(std::span<const double> activations, const double* y, double* yp) const {
   G0.multiply(y, yp);
-  for (std::size_t c = 0; c < G.size(); ++c) {
-    const double a = activations[c];
-    if (a == 0.0) continue;
-    add_scaled(G[c], a, y, yp);
-    add_scaled(h[c], a, nullptr, yp);
-  }
+  add_activation_terms(G, h, activations, y, yp);
 }
 
 void ModeSystem::time_derivative(std::span<const double> rates, const double* y, double* out) const {
   for (std::size_t i = 0; i < size; ++i) out[i] = 0.0;
-  for (std::size_t c = 0; c < G.size(); ++c) {
-    const double da = rates[c];
-    if (da == 0.0) continue;
-    add_scaled(G[c], da, y, out);
-    add_scaled(h[c], da, nullptr, out);
-  }
+  add_activation_terms(G, h, rates, y, out);
 }
 
 void ModeSystem::jacobian(std::span<const double> activations, double* column_major, std::size_t n) const {
@@ -198,12 +194,7 @@ void ModeSystem::jacobian(std::span<const double> activations, double* column_ma
 
 void ModeSystem::valve_drives(std::span<const double> activations, const double* y, double* out) const {
   D0.multiply(y, out);
-  for (std::size_t c = 0; c < D.size(); ++c) {
-    const double a = activations[c];
-    if (a == 0.0) continue;
-    add_scaled(D[c], a, y, out);
-    add_scaled(d[c], a, nullptr, out);
-  }
+  add_activation_terms(D, d, activations, y, out);
 }
 
 const ModeSystem& ModeCache::get(std::uint32_t open_valves) {

@@ -57,9 +57,7 @@ CompiledCircuit compile(const Circuit& circuit, const Parameters& parameters);
 
 /// Eq. (activ): a = (tanh(q (t_m - Ta)) - tanh(q (t_m - Tb))) / 2 for t_m < Ts, else 0.
 double activation(double phase_s, double q, const CompiledCircuit& c);
-/// da/dt inside systole.
-double activation_rate_of_change(double phase_s, double q, const CompiledCircuit& c);
-/// Both at once (the same four tanh), as the recorder needs them.
+/// a and da/dt at once (the same tanh), as the recorder needs them.
 void activation_and_rate(double phase_s, double q, const CompiledCircuit& c, double& a, double& rate);
 /// t mod Tc, snapped to 0 within rounding of a cycle boundary.
 double cycle_phase(double t, double period);
