@@ -1,7 +1,9 @@
 // The compiled vector, matrix and LU kernels against SUNDIALS' own: the same
 // numbers, bit for bit, on random data and on the special cases the serial
 // vector treats apart (a = b, a = -b, a = +-1, outputs aliasing inputs).
+#include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -115,35 +117,82 @@ void fill_system(SUNMatrix A, N_Vector b, unsigned seed, bool singular) {
   for (sunindextype i = 0; i < n; ++i) NV_Ith_S(b, i) = value(random);
 }
 
-TEST(ModelKernels, DenseLuEqualsSundialsDenseSolverBitForBit) {
+// Factors a column-major n x n matrix with SUNDIALS' dense solver and ours
+// and solves with b = (0.25, 1.25, ...); returns SUNDIALS' row swaps.
+int expect_same_lu(sunindextype n, const std::vector<double>& matrix, const std::string& label) {
   Context c;
-  for (sunindextype n : {1, 2, 5, 26, 40}) {
-    SUNMatrix A1 = SUNDenseMatrix(n, n, c.context), A2 = SUNDenseMatrix(n, n, c.context);
-    N_Vector b = N_VNew_Serial(n, c.context), x1 = N_VClone(b), x2 = N_VClone(b);
-    fill_system(A1, b, static_cast<unsigned>(n), false);
-    SUNMatCopy(A1, A2);
-    SUNLinearSolver library = SUNLinSol_Dense(b, A1, c.context);
-    SUNLinearSolver compiled = bcg::model::detail::dense_lu_solver(A2, c.context);
-    ASSERT_NE(compiled, nullptr);
-    EXPECT_EQ(SUNLinSolGetType(compiled), SUNLINEARSOLVER_DIRECT);
-    ASSERT_EQ(SUNLinSolSetup(library, A1), SUNLS_SUCCESS);
-    ASSERT_EQ(SUNLinSolSetup(compiled, A2), SUNLS_SUCCESS);
-    for (sunindextype i = 0; i < n * n; ++i) ASSERT_EQ(SUNDenseMatrix_Data(A1)[i], SUNDenseMatrix_Data(A2)[i]) << "LU entry " << i;
-    ASSERT_EQ(SUNLinSolSolve(library, A1, x1, b, 0.0), SUNLS_SUCCESS);
-    ASSERT_EQ(SUNLinSolSolve(compiled, A2, x2, b, 0.0), SUNLS_SUCCESS);
-    for (sunindextype i = 0; i < n; ++i) ASSERT_EQ(NV_Ith_S(x1, i), NV_Ith_S(x2, i)) << "n = " << n << ", x[" << i << "]";
+  SUNMatrix A1 = SUNDenseMatrix(n, n, c.context), A2 = SUNDenseMatrix(n, n, c.context);
+  N_Vector b = N_VNew_Serial(n, c.context), x1 = N_VClone(b), x2 = N_VClone(b);
+  std::copy(matrix.begin(), matrix.end(), SUNDenseMatrix_Data(A1));
+  SUNMatCopy(A1, A2);
+  for (sunindextype i = 0; i < n; ++i) NV_Ith_S(b, i) = static_cast<double>(i % 7) + 0.25;
+  SUNLinearSolver library = SUNLinSol_Dense(b, A1, c.context);
+  SUNLinearSolver compiled = bcg::model::detail::dense_lu_solver(A2, c.context);
+  if (!compiled) {
+    ADD_FAILURE() << "no solver";
+    return 0;
+  }
+  EXPECT_EQ(SUNLinSolGetType(compiled), SUNLINEARSOLVER_DIRECT);
+  const int library_flag = SUNLinSolSetup(library, A1), compiled_flag = SUNLinSolSetup(compiled, A2);
+  EXPECT_EQ(compiled_flag, library_flag) << label;
+  for (sunindextype i = 0; i < n * n; ++i)
+    EXPECT_EQ(SUNDenseMatrix_Data(A1)[i], SUNDenseMatrix_Data(A2)[i]) << label << ", LU entry " << i;
+  int swaps = 0;
+  const sunindextype* pivots = static_cast<SUNLinearSolverContent_Dense>(library->content)->pivots;
+  for (sunindextype k = 0; k < n; ++k) swaps += pivots[k] != k;
+  if (library_flag == 0 && compiled_flag == 0) {
+    EXPECT_EQ(SUNLinSolSolve(library, A1, x1, b, 0.0), SUNLS_SUCCESS);
+    EXPECT_EQ(SUNLinSolSolve(compiled, A2, x2, b, 0.0), SUNLS_SUCCESS);
+    for (sunindextype i = 0; i < n; ++i) EXPECT_EQ(NV_Ith_S(x1, i), NV_Ith_S(x2, i)) << label << ", x[" << i << "]";
     // In place (x = b), as a solver may be called.
     N_VScale(1.0, b, x2);
-    ASSERT_EQ(SUNLinSolSolve(compiled, A2, x2, x2, 0.0), SUNLS_SUCCESS);
-    for (sunindextype i = 0; i < n; ++i) ASSERT_EQ(NV_Ith_S(x1, i), NV_Ith_S(x2, i));
-    SUNLinSolFree(library);
-    SUNLinSolFree(compiled);
-    N_VDestroy(x2);
-    N_VDestroy(x1);
-    N_VDestroy(b);
-    SUNMatDestroy(A2);
-    SUNMatDestroy(A1);
+    EXPECT_EQ(SUNLinSolSolve(compiled, A2, x2, x2, 0.0), SUNLS_SUCCESS);
+    for (sunindextype i = 0; i < n; ++i) EXPECT_EQ(NV_Ith_S(x1, i), NV_Ith_S(x2, i)) << label << ", in place x[" << i << "]";
   }
+  SUNLinSolFree(library);
+  SUNLinSolFree(compiled);
+  N_VDestroy(x2);
+  N_VDestroy(x1);
+  N_VDestroy(b);
+  SUNMatDestroy(A2);
+  SUNMatDestroy(A1);
+  return swaps;
+}
+
+TEST(ModelKernels, DenseLuEqualsSundialsDenseSolverBitForBit) {
+  for (sunindextype n : {1, 2, 5, 26, 40, 64, 70}) {  // 70: beyond the tracked patterns' 64 rows
+    std::mt19937_64 random(static_cast<unsigned>(n));
+    std::uniform_real_distribution<double> value(-1.0, 1.0);
+    std::vector<double> matrix(static_cast<std::size_t>(n * n));
+    for (sunindextype j = 0; j < n; ++j)
+      for (sunindextype i = 0; i < n; ++i) matrix[static_cast<std::size_t>(j * n + i)] = (i == j ? 0.01 : 0.0) + value(random);
+    expect_same_lu(n, matrix, "dense, n = " + std::to_string(n));
+  }
+}
+
+// Sparse systems, where our factorization follows each column's non-zeros:
+// rows swapped by pivoting, and entries the structure holds that cancel to an
+// exact zero, must still give SUNDIALS' factors and solution, bit for bit.
+TEST(ModelKernels, SparseLuWithPivotingAndCancellationEqualsSundials) {
+  // Rows 0 and 1 agree in column 1, so eliminating column 0 leaves an exact
+  // zero on the diagonal of row 1 and column 1 must pivot to row 2.
+  const std::vector<double> cancelling = {1, 1, 0, /**/ 1, 1, 1, /**/ 0, 1, 1};  // columns
+  EXPECT_EQ(expect_same_lu(3, cancelling, "3 x 3 cancellation"), 1);
+  int swaps = 0;
+  for (sunindextype n : {3, 8, 26, 64}) {
+    for (unsigned seed = 1; seed <= 60; ++seed) {
+      std::mt19937_64 random(seed * 977 + static_cast<unsigned>(n));
+      std::uniform_int_distribution<int> small(-3, 3);  // small integers: exact cancellations are common
+      std::uniform_real_distribution<double> unit(0.0, 1.0);
+      const double density = 3.0 / static_cast<double>(n);
+      std::vector<double> matrix(static_cast<std::size_t>(n * n), 0.0);
+      for (sunindextype j = 0; j < n; ++j)
+        for (sunindextype i = 0; i < n; ++i)
+          if (i == j || unit(random) < density) matrix[static_cast<std::size_t>(j * n + i)] = small(random);
+      swaps += expect_same_lu(n, matrix, "n = " + std::to_string(n) + ", seed " + std::to_string(seed));
+    }
+  }
+  EXPECT_GT(swaps, 100);  // the cases exercise row swaps
 }
 
 TEST(ModelKernels, SingularMatrixIsARecoverableFailureAtTheSameColumn) {

@@ -142,6 +142,11 @@ std::vector<double> residual(const CompiledCircuit& c, std::uint32_t open_valves
   return r;
 }
 
+// Rows of about three entries: GCC's in-order vectorised sum costs more than
+// it saves there.
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("no-tree-vectorize")))
+#endif
 void ModeSystem::Rows::multiply(const double* x, double* out) const {
   for (std::size_t i = 0; i + 1 < row_start.size(); ++i) {
     double sum = 0.0;

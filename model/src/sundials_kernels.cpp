@@ -1,12 +1,18 @@
 #include "sundials_kernels.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <new>
 #include <vector>
 
 #include <sunmatrix/sunmatrix_dense.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace bcg::model::detail {
 namespace {
@@ -23,12 +29,30 @@ namespace {
 #define BCG_ELEMENTWISE
 #endif
 
+// The kernels CVODE calls most (some twenty times a step) get an AVX2 clone,
+// picked at load time where the processor has it: four lanes instead of two
+// for the same element-wise arithmetic (no fused multiply-add), so the same
+// results.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define BCG_WIDE_CLONE __attribute__((target_clones("avx2", "default")))
+#else
+#define BCG_WIDE_CLONE
+#endif
+
+// Rows of a few entries: GCC's in-order vectorised sum costs more than it
+// saves there.
+#if defined(__GNUC__) && !defined(__clang__)
+#define BCG_SCALAR_LOOPS __attribute__((optimize("no-tree-vectorize")))
+#else
+#define BCG_SCALAR_LOOPS
+#endif
+
 sunindextype length(N_Vector v) { return NV_LENGTH_S(v); }
 double* data(N_Vector v) { return NV_DATA_S(v); }
 
 // z = a x + b y. The serial vector computes a (x + y) when a = b and
 // a (x - y) when a = -b; every other case rounds as a x + b y.
-void linear_sum(double a, N_Vector x, double b, N_Vector y, N_Vector z) {
+BCG_WIDE_CLONE void linear_sum(double a, N_Vector x, double b, N_Vector y, N_Vector z) {
   const sunindextype n = length(z);
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
@@ -67,7 +91,7 @@ void quotient(N_Vector x, N_Vector y, N_Vector z) {
   for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] / yd[i];
 }
 
-void scale(double c, N_Vector x, N_Vector z) {
+BCG_WIDE_CLONE void scale(double c, N_Vector x, N_Vector z) {
   const sunindextype n = length(z);
   const double* xd = data(x);
   double* zd = data(z);
@@ -134,7 +158,7 @@ double minimum(N_Vector x) {
 
 // z = sum c_k X_k, accumulated in k order as the generic fallback does
 // (scale by c_0, then add c_k X_k one vector at a time).
-int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
+BCG_WIDE_CLONE int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
   const sunindextype n = length(z);
   double* zd = data(z);
   bool z_is_a_later_term = false;
@@ -162,7 +186,7 @@ int linear_combination(int count, double* c, N_Vector* X, N_Vector z) {
 }
 
 // Z_k = a_k x + Y_k.
-int scale_add_multi(int count, double* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+BCG_WIDE_CLONE int scale_add_multi(int count, double* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
   const sunindextype n = length(x);
   const double* xd = data(x);
   for (int k = 0; k < count; ++k) {
@@ -186,7 +210,7 @@ sunindextype entries(SUNMatrix A) { return SUNDenseMatrix_Rows(A) * SUNDenseMatr
 
 int zero_matrix(SUNMatrix A) {
   double* a = SUNDenseMatrix_Data(A);
-  for (sunindextype i = 0, n = entries(A); i < n; ++i) a[i] = 0.0;
+  std::fill(a, a + entries(A), 0.0);
   return 0;
 }
 
@@ -195,12 +219,12 @@ int copy_matrix(SUNMatrix A, SUNMatrix B) {
     return SUNMAT_ILL_INPUT;
   const double* a = SUNDenseMatrix_Data(A);
   double* b = SUNDenseMatrix_Data(B);
-  for (sunindextype i = 0, n = entries(A); i < n; ++i) b[i] = a[i];
+  std::copy(a, a + entries(A), b);
   return 0;
 }
 
 // A = c A + I.
-int scale_add_identity(double c, SUNMatrix A) {
+BCG_WIDE_CLONE int scale_add_identity(double c, SUNMatrix A) {
   const sunindextype rows = SUNDenseMatrix_Rows(A), columns = SUNDenseMatrix_Columns(A);
   double* a = SUNDenseMatrix_Data(A);
   for (sunindextype j = 0; j < columns; ++j) {
@@ -219,29 +243,81 @@ SUNMatrix clone_matrix(SUNMatrix A) {
 
 // ---- dense LU ----
 
-// The factors' non-zeros by column, so that substitution skips the exact
-// zeros (the circuit's LU holds about 140 of 676 entries); skipping a zero
-// term leaves every sum as it was.
+// For up to 64 unknowns the factorization tracks each column's non-zero rows
+// as a bit set, so it visits only the entries the circuit's sparsity leaves
+// (its LU holds about 120 of 676); larger systems take the dense scan. The
+// factors' non-zeros are then copied out by row, so that substitution keeps
+// each running sum in a register. Entries known to be zero are skipped, which
+// leaves every sum as it was, and each row receives its terms in the order the
+// column-oriented algorithm gives them, so the factors are SUNDIALS' own.
+using RowSet = std::uint64_t;
+constexpr sunindextype max_tracked_rows = 64;
+
 struct LuContent {
   std::vector<sunindextype> pivots;
-  std::vector<sunindextype> below;                    // scratch: a column's non-zero rows under the diagonal
-  std::vector<sunindextype> lower_start, lower_rows;  // L's column k: lower_rows[lower_start[k] ..]
-  std::vector<sunindextype> upper_start, upper_rows;  // U's column k above the diagonal, likewise
+  std::vector<RowSet> patterns, row_patterns;              // non-zero rows of each column, columns of each row
+  std::vector<sunindextype> candidates;                    // scratch for the dense scan
+  std::vector<sunindextype> lower_start, lower_columns;    // L's row i: lower_columns[lower_start[i] ..], ascending
+  std::vector<sunindextype> upper_start, upper_columns;    // U's row i right of the diagonal, descending
+  std::vector<double> lower_values, upper_values, diagonal;
   sunindextype last_flag = 0;
 
   explicit LuContent(std::size_t n)
-      : pivots(n), below(n), lower_start(n + 1), lower_rows(n * n), upper_start(n + 1), upper_rows(n * n) {}
+      : pivots(n), patterns(n), row_patterns(n), candidates(n), lower_start(n + 1), lower_columns(n * n), upper_start(n + 1),
+        upper_columns(n * n), lower_values(n * n), upper_values(n * n), diagonal(n) {}
 
-  void find_patterns(const double* a, sunindextype n) {
+  // From the tracked patterns: L's row i gets column j < i where column j
+  // holds row i; U's row i gets column j > i likewise.
+  void copy_tracked_factors(const double* a, sunindextype n) {
+    std::fill(lower_start.begin(), lower_start.end(), 0);
+    std::fill(upper_start.begin(), upper_start.end(), 0);
+    for (sunindextype j = 0; j < n; ++j)
+      for (RowSet m = patterns[j]; m != 0; m &= m - 1) {
+        const sunindextype i = __builtin_ctzll(m);
+        if (i > j) ++lower_start[i + 1];
+        if (i < j) ++upper_start[i + 1];
+      }
+    for (sunindextype i = 0; i < n; ++i) {
+      lower_start[i + 1] += lower_start[i];
+      upper_start[i + 1] += upper_start[i];
+    }
+    std::vector<sunindextype>& next = candidates;  // fill position per row
+    std::copy(lower_start.begin(), lower_start.begin() + n, next.begin());
+    for (sunindextype j = 0; j < n; ++j)
+      for (RowSet m = patterns[j] & (~RowSet(0) << j << 1); m != 0; m &= m - 1) {
+        const sunindextype i = __builtin_ctzll(m), at = next[i]++;
+        lower_columns[at] = j;
+        lower_values[at] = a[j * n + i];
+      }
+    std::copy(upper_start.begin(), upper_start.begin() + n, next.begin());
+    for (sunindextype j = n - 1; j > 0; --j)
+      for (RowSet m = patterns[j] & ~(~RowSet(0) << j); m != 0; m &= m - 1) {
+        const sunindextype i = __builtin_ctzll(m), at = next[i]++;
+        upper_columns[at] = j;
+        upper_values[at] = a[j * n + i];
+      }
+    for (sunindextype i = 0; i < n; ++i) diagonal[i] = a[i * n + i];
+  }
+
+  // From the dense factors: every non-zero.
+  void copy_dense_factors(const double* a, sunindextype n) {
     sunindextype lower = 0, upper = 0;
-    for (sunindextype k = 0; k < n; ++k) {
-      const double* column = a + k * n;
-      lower_start[k] = lower;
-      upper_start[k] = upper;
-      for (sunindextype i = 0; i < k; ++i)
-        if (column[i] != 0.0) upper_rows[upper++] = i;
-      for (sunindextype i = k + 1; i < n; ++i)
-        if (column[i] != 0.0) lower_rows[lower++] = i;
+    for (sunindextype i = 0; i < n; ++i) {
+      lower_start[i] = lower;
+      for (sunindextype j = 0; j < i; ++j) {
+        const double v = a[j * n + i];
+        lower_columns[lower] = j;
+        lower_values[lower] = v;
+        lower += v != 0.0;
+      }
+      upper_start[i] = upper;
+      for (sunindextype j = n - 1; j > i; --j) {
+        const double v = a[j * n + i];
+        upper_columns[upper] = j;
+        upper_values[upper] = v;
+        upper += v != 0.0;
+      }
+      diagonal[i] = a[i * n + i];
     }
     lower_start[n] = lower;
     upper_start[n] = upper;
@@ -250,58 +326,136 @@ struct LuContent {
 
 LuContent& content(SUNLinearSolver S) { return *static_cast<LuContent*>(S->content); }
 
+// The rows where column[i] != 0 (NaN included), two at a time where SSE2 is there.
+RowSet non_zero_rows(const double* column, sunindextype n) {
+  RowSet rows = 0;
+  sunindextype i = 0;
+#if defined(__SSE2__)
+  const __m128d zero = _mm_setzero_pd();
+  for (; i + 2 <= n; i += 2)
+    rows |= RowSet(_mm_movemask_pd(_mm_cmpneq_pd(_mm_loadu_pd(column + i), zero))) << i;
+#endif
+  for (; i < n; ++i) rows |= RowSet(column[i] != 0.0) << i;
+  return rows;
+}
+
 // Column-oriented LU with partial pivoting, in place: L (unit) below the
-// diagonal, U on and above it (SUNDIALS' dense algorithm). Returns 0, or
-// k + 1 if column k has no pivot.
-sunindextype factor(double* a, sunindextype n, LuContent& lu) {
+// diagonal, U on and above it (SUNDIALS' dense algorithm), for n <= 64.
+// Returns 0, or k + 1 if column k has no pivot. The patterns may hold entries
+// that cancelled to zero, never miss a non-zero; so the pivot, searched among
+// them in ascending rows with the same strict comparison, is the row the
+// dense search picks, and an update by a zero changes nothing.
+sunindextype factor_tracked(double* a, sunindextype n, LuContent& lu) {
   sunindextype* pivots = lu.pivots.data();
+  RowSet* pattern = lu.patterns.data();         // by column: its rows
+  RowSet* row_pattern = lu.row_patterns.data();  // by row: its columns
+  std::fill(row_pattern, row_pattern + n, RowSet(0));
+  for (sunindextype j = 0; j < n; ++j) {
+    pattern[j] = non_zero_rows(a + j * n, n);
+    for (RowSet m = pattern[j]; m != 0; m &= m - 1) row_pattern[__builtin_ctzll(m)] |= RowSet(1) << j;
+  }
   for (sunindextype k = 0; k < n; ++k) {
     double* column_k = a + k * n;
     sunindextype pivot = k;
-    for (sunindextype i = k + 1; i < n; ++i)
+    for (RowSet m = pattern[k] & (~RowSet(0) << k); m != 0; m &= m - 1) {
+      const sunindextype i = __builtin_ctzll(m);
       if (std::abs(column_k[i]) > std::abs(column_k[pivot])) pivot = i;
+    }
+    pivots[k] = pivot;
+    if (column_k[pivot] == 0.0) return k + 1;
+    if (pivot != k) {
+      const RowSet both = (RowSet(1) << k) | (RowSet(1) << pivot);
+      for (RowSet m = row_pattern[k] | row_pattern[pivot]; m != 0; m &= m - 1) {
+        const sunindextype j = __builtin_ctzll(m);
+        std::swap(a[j * n + pivot], a[j * n + k]);
+        const RowSet held = pattern[j] & both;
+        if (held != both) pattern[j] ^= both;  // only one of the two is held: it moves
+      }
+      std::swap(row_pattern[k], row_pattern[pivot]);
+    }
+    const RowSet later = ~RowSet(0) << k << 1;  // rows or columns after k
+    const RowSet below = pattern[k] & later, right = row_pattern[k] & later;
+    const double multiplier = 1.0 / column_k[k];
+    for (RowSet m = below; m != 0; m &= m - 1) column_k[__builtin_ctzll(m)] *= multiplier;
+    for (RowSet c = right; c != 0; c &= c - 1) {
+      const sunindextype j = __builtin_ctzll(c);
+      double* column_j = a + j * n;
+      pattern[j] |= below;
+      const double a_kj = column_j[k];
+      if (a_kj == 0.0) continue;  // as the dense algorithm: nothing to subtract
+      for (RowSet m = below; m != 0; m &= m - 1) {
+        const sunindextype i = __builtin_ctzll(m);
+        column_j[i] -= a_kj * column_k[i];
+      }
+    }
+    for (RowSet m = below; m != 0; m &= m - 1) row_pattern[__builtin_ctzll(m)] |= right;
+  }
+  lu.copy_tracked_factors(a, n);
+  return 0;
+}
+
+// The same for any n, scanning each column for its non-zeros.
+sunindextype factor_dense(double* a, sunindextype n, LuContent& lu) {
+  sunindextype* pivots = lu.pivots.data();
+  sunindextype* rows = lu.candidates.data();
+  for (sunindextype k = 0; k < n; ++k) {
+    double* column_k = a + k * n;
+    sunindextype count = 0;
+    for (sunindextype i = k; i < n; ++i) {
+      rows[count] = i;
+      count += column_k[i] != 0.0;
+    }
+    sunindextype pivot = k;
+    for (sunindextype r = 0; r < count; ++r)
+      if (std::abs(column_k[rows[r]]) > std::abs(column_k[pivot])) pivot = rows[r];
     pivots[k] = pivot;
     if (column_k[pivot] == 0.0) return k + 1;
     if (pivot != k)
       for (sunindextype j = 0; j < n; ++j) std::swap(a[j * n + pivot], a[j * n + k]);
+    // Below the diagonal, only the candidates can be non-zero; after the
+    // swap row `pivot` holds the old diagonal entry, which may be zero.
     const double multiplier = 1.0 / column_k[k];
-    sunindextype* below = lu.below.data();
-    sunindextype count = 0;
-    for (sunindextype i = k + 1; i < n; ++i)
-      if (column_k[i] != 0.0) {
-        column_k[i] *= multiplier;
-        below[count++] = i;
-      }
+    sunindextype below = 0;
+    for (sunindextype r = 0; r < count; ++r) {
+      const sunindextype i = rows[r];
+      rows[below] = i;
+      below += i > k && column_k[i] != 0.0;
+    }
+    for (sunindextype r = 0; r < below; ++r) column_k[rows[r]] *= multiplier;
     for (sunindextype j = k + 1; j < n; ++j) {
       double* column_j = a + j * n;
       const double a_kj = column_j[k];
       if (a_kj != 0.0)
-        for (sunindextype r = 0; r < count; ++r) column_j[below[r]] -= a_kj * column_k[below[r]];
+        for (sunindextype r = 0; r < below; ++r) column_j[rows[r]] -= a_kj * column_k[rows[r]];
     }
   }
-  lu.find_patterns(a, n);
+  lu.copy_dense_factors(a, n);
   return 0;
 }
 
-// Solves (LU) x = P b in place in b.
-void substitute(const double* a, sunindextype n, const LuContent& lu, double* b) {
+sunindextype factor(double* a, sunindextype n, LuContent& lu) {
+  return n <= max_tracked_rows ? factor_tracked(a, n, lu) : factor_dense(a, n, lu);
+}
+
+// Solves (LU) x = P b in place in b, one row at a time.
+BCG_SCALAR_LOOPS void substitute(const LuContent& lu, sunindextype n, double* b) {
   const sunindextype* pivots = lu.pivots.data();
   for (sunindextype k = 0; k < n; ++k)
     if (pivots[k] != k) std::swap(b[k], b[pivots[k]]);
-  const sunindextype *lower = lu.lower_rows.data(), *lower_start = lu.lower_start.data();
-  for (sunindextype k = 0; k + 1 < n; ++k) {
-    const double* column_k = a + k * n;
-    const double bk = b[k];
-    for (sunindextype r = lower_start[k]; r < lower_start[k + 1]; ++r) b[lower[r]] -= column_k[lower[r]] * bk;
+  const sunindextype* columns = lu.lower_columns.data();
+  const double* values = lu.lower_values.data();
+  for (sunindextype i = 1; i < n; ++i) {
+    double sum = b[i];
+    for (sunindextype r = lu.lower_start[i]; r < lu.lower_start[i + 1]; ++r) sum -= values[r] * b[columns[r]];
+    b[i] = sum;
   }
-  const sunindextype *upper = lu.upper_rows.data(), *upper_start = lu.upper_start.data();
-  for (sunindextype k = n - 1; k > 0; --k) {
-    const double* column_k = a + k * n;
-    b[k] /= column_k[k];
-    const double bk = b[k];
-    for (sunindextype r = upper_start[k]; r < upper_start[k + 1]; ++r) b[upper[r]] -= column_k[upper[r]] * bk;
+  columns = lu.upper_columns.data();
+  values = lu.upper_values.data();
+  for (sunindextype i = n - 1; i >= 0; --i) {
+    double sum = b[i];
+    for (sunindextype r = lu.upper_start[i]; r < lu.upper_start[i + 1]; ++r) sum -= values[r] * b[columns[r]];
+    b[i] = sum / lu.diagonal[i];
   }
-  b[0] /= a[0];
 }
 
 SUNLinearSolver_Type lu_type(SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; }
@@ -324,8 +478,8 @@ int lu_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, double) {
   auto& c = content(S);
   const sunindextype n = SUNDenseMatrix_Rows(A);
   if (length(x) != n || length(b) != n) return c.last_flag = SUNLS_ILL_INPUT;
-  if (x != b) N_VScale(1.0, b, x);
-  substitute(SUNDenseMatrix_Data(A), n, c, data(x));
+  if (x != b) std::copy(data(b), data(b) + n, data(x));
+  substitute(c, n, data(x));
   return c.last_flag = SUNLS_SUCCESS;
 }
 

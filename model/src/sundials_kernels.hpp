@@ -21,7 +21,8 @@ void use_compiled_vector_kernels(N_Vector v);
 void use_compiled_matrix_kernels(SUNMatrix dense);
 
 /// A direct solver for a dense matrix: LU with partial pivoting, factored in
-/// place, as SUNLinSol_Dense does. Null if out of memory.
+/// place, as SUNLinSol_Dense does, but visiting only the entries that can be
+/// non-zero (for up to 64 unknowns). Null if out of memory.
 SUNLinearSolver dense_lu_solver(SUNMatrix dense, SUNContext context);
 
 }  // namespace bcg::model::detail
