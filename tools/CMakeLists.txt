@@ -1,8 +1,20 @@
 file(GLOB BCG_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The option parsers and the study's runs, which the fuzz harnesses, the
+# regression replay and the study benchmark use too: compiled once, here.
+set(BCG_TOOL_PARTS dsp_config.cpp model_options.cpp recording_options.cpp study.cpp interrupt.cpp parallel.cpp)
+list(TRANSFORM BCG_TOOL_PARTS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+list(REMOVE_ITEM BCG_TOOL_SOURCES ${BCG_TOOL_PARTS})
+add_library(bcg_tool_parts STATIC ${BCG_TOOL_PARTS})
+target_include_directories(bcg_tool_parts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bcg_tool_parts PUBLIC bcg_acquisition bcg_dsp bcg_model bcg_compare
+  CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus PkgConfig::SNDFILE)
 add_executable(bcg ${BCG_TOOL_SOURCES})
 target_compile_definitions(bcg PRIVATE BCG_VERSION="${PROJECT_VERSION}")
-target_link_libraries(bcg PRIVATE bcg_acquisition bcg_dsp bcg_model bcg_compare
-  CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus PkgConfig::SNDFILE)
+target_link_libraries(bcg PRIVATE bcg_tool_parts)
+# The command files parse options, check inputs and call the libraries, where
+# the work is; at -O1 they compile in half the time (CLI11, JSON and TOML are
+# header-only) and run no slower where it matters.
+target_compile_options(bcg PRIVATE -O1)
 if(MPI_CXX_FOUND)
   # The MPI calls live in bcg-mpi.so beside bcg, opened only for a distributed
   # study (mpi/transport.hpp says why).

@@ -11,8 +11,5 @@ foreach(source ${BCG_BENCH_SOURCES})
     BCG_EXECUTABLE="$<TARGET_FILE:bcg>")
 endforeach()
 
-# The study's runs as bcg sensitivity makes them: its sources from tools/.
-target_sources(bench_sensitivity PRIVATE ${PROJECT_SOURCE_DIR}/tools/study.cpp ${PROJECT_SOURCE_DIR}/tools/parallel.cpp
-  ${PROJECT_SOURCE_DIR}/tools/interrupt.cpp)
-target_include_directories(bench_sensitivity PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-target_link_libraries(bench_sensitivity PRIVATE nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
+# The study's runs as bcg sensitivity makes them: tools/' own code.
+target_link_libraries(bench_sensitivity PRIVATE bcg_tool_parts)

@@ -1,17 +1,10 @@
 # The parsers' entry points, shared by the libFuzzer harnesses and by the
 # ordinary test that replays the corpus (tests/test_fuzz_regressions.cpp).
-# The option parsers live in tools/; their sources are compiled in here so the
-# harnesses need no `bcg` executable.
-add_library(bcg_fuzz_entry_points STATIC entry_points.cpp
-  ${PROJECT_SOURCE_DIR}/tools/dsp_config.cpp
-  ${PROJECT_SOURCE_DIR}/tools/model_options.cpp
-  ${PROJECT_SOURCE_DIR}/tools/recording_options.cpp
-  ${PROJECT_SOURCE_DIR}/tools/study.cpp
-  ${PROJECT_SOURCE_DIR}/tools/interrupt.cpp)
-target_include_directories(bcg_fuzz_entry_points PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                                 PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-target_link_libraries(bcg_fuzz_entry_points PUBLIC bcg_acquisition bcg_dsp bcg_model bcg_compare
-  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus PkgConfig::SNDFILE)
+# The option parsers come from tools/ (bcg_tool_parts), so the harnesses
+# need no `bcg` executable.
+add_library(bcg_fuzz_entry_points STATIC entry_points.cpp)
+target_include_directories(bcg_fuzz_entry_points PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bcg_fuzz_entry_points PUBLIC bcg_tool_parts)
 
 if(NOT BCG_BUILD_FUZZERS)
   return()
