@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <algorithm>
 
 #include "bcg/acquisition.hpp"
 #include "readers.hpp"
@@ -80,6 +82,40 @@ TEST(Calibration, VoltsToMetresPerSecondSquaredWithSensitivityAndOffset) {
   const auto b = acq::to_acceleration(mv, kionix3v);
   EXPECT_NEAR(b.samples[1], 0.5 * 9.80665, 1e-12);
   EXPECT_NEAR(b.samples[2], -0.5 * 9.80665, 1e-12);
+}
+
+// The zero-g offset defaults to the median of the finite samples (the upper
+// one of an even count): checked against sorting them, on values that crowd
+// one histogram bin, repeat, span nearly all of double's range or a
+// subnormal one, and mix in NaN and infinities.
+TEST(Calibration, DefaultOffsetIsTheMedianOfTheFiniteSamples) {
+  std::mt19937_64 random(7);
+  std::normal_distribution<double> normal(1.65, 0.01);
+  std::vector<std::vector<double>> cases;
+  std::vector<double> night(200000);
+  for (double& v : night) v = normal(random);
+  night[17] = 1e6;  // one far outlier puts nearly everything in one bin
+  cases.push_back(night);
+  cases.push_back({3.0, 1.0, 2.0, 2.0});
+  cases.push_back({4.0, 1.0, 3.0, 2.0});  // even: the upper median, 3
+  cases.push_back({2.5, NAN, INFINITY, -INFINITY, 0.5, 1.5});
+  cases.push_back({-1.7e308, 1.7e308, 0.25, -0.25, 0.75});
+  cases.push_back({4.9e-324, 0.0, 9.9e-324, 4.9e-324});
+  cases.push_back({0.1, 0.1, 0.1});
+  for (const auto& samples : cases) {
+    std::vector<double> finite;
+    for (double v : samples)
+      if (std::isfinite(v)) finite.push_back(v);
+    std::sort(finite.begin(), finite.end());
+    const double median = finite[finite.size() / 2];
+    acq::CalibrationConfig config;
+    config.range_g = 1e300;  // no clipping in the way
+    const auto a = acq::to_acceleration(make_channel("acc_V", "", samples), config);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (!std::isfinite(samples[i]) || !std::isfinite((samples[i] - median) * 9.80665)) continue;
+      ASSERT_EQ(a.samples[i], (samples[i] - median) * 1.0 * 9.80665) << "case of " << samples.size() << ", sample " << i;
+    }
+  }
 }
 
 TEST(Calibration, GAndMetresPerSecondSquaredAsTheyAreUnknownUnitsKept) {

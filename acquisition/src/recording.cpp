@@ -54,12 +54,33 @@ std::pair<std::string, std::string> split_unit_suffix(std::string_view name) {
 
 namespace {
 
-double median_of(std::vector<double> values) {
-  std::erase_if(values, [](double x) { return !std::isfinite(x); });
-  if (values.empty()) return 0.0;
-  auto mid = values.begin() + std::ptrdiff_t(values.size() / 2);
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
+// The median of the finite values (the upper one of an even count; 0 if
+// none), without copying a whole night of samples: a histogram over the
+// values' range finds the bin that holds the middle rank, and only that
+// bin's values are selected from. The bin of a value never decreases as the
+// value grows, so the answer is exact.
+double median_of(const std::vector<double>& values) {
+  std::size_t count = 0;
+  double lo = INFINITY, hi = -INFINITY;
+  for (const double v : values)
+    if (std::isfinite(v)) ++count, lo = std::min(lo, v), hi = std::max(hi, v);
+  if (count == 0) return 0.0;
+  if (lo == hi) return lo;
+  constexpr std::size_t bins = 1 << 16;
+  double scale = double(bins) / (hi - lo);  // 0 if the span overflows: one bin, still exact
+  if (!std::isfinite(scale)) scale = 0.0;   // a subnormal span: likewise
+  auto bin_of = [&](double v) { return std::min(bins - 1, std::size_t((v - lo) * scale)); };
+  std::vector<std::size_t> histogram(bins, 0);
+  for (const double v : values)
+    if (std::isfinite(v)) ++histogram[bin_of(v)];
+  std::size_t rank = count / 2, bin = 0;
+  while (rank >= histogram[bin]) rank -= histogram[bin++];
+  std::vector<double> inside;
+  inside.reserve(histogram[bin]);
+  for (const double v : values)
+    if (std::isfinite(v) && bin_of(v) == bin) inside.push_back(v);
+  std::nth_element(inside.begin(), inside.begin() + std::ptrdiff_t(rank), inside.end());
+  return inside[rank];
 }
 
 // Scale from the channel's unit to m/s^2 per volt-like unit, given mV/g.
@@ -152,9 +173,7 @@ Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& co
   if (out.calibrated) {
     // The sensor saturates at +-range_g about its zero-g output.
     const double limit = config.range_g * standard_gravity;
-    std::vector<std::uint8_t> sensor(x.size(), 0);
-    mark_range(out.samples, -limit, limit, sensor);
-    for (std::size_t i = 0; i < x.size(); ++i) out.clipped[i] |= sensor[i];
+    mark_range(out.samples, -limit, limit, out.clipped);
   }
   out.clipped_fraction = fraction_set(out.clipped);
   return out;
