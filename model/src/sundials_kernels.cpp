@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -252,6 +253,7 @@ SUNMatrix clone_matrix(SUNMatrix A) {
 // column-oriented algorithm gives them, so the factors are SUNDIALS' own.
 using RowSet = std::uint64_t;
 constexpr sunindextype max_tracked_rows = 64;
+sunindextype first_index(RowSet set) { return static_cast<sunindextype>(std::countr_zero(set)); }
 
 struct LuContent {
   std::vector<sunindextype> pivots;
@@ -263,8 +265,8 @@ struct LuContent {
   sunindextype last_flag = 0;
 
   explicit LuContent(std::size_t n)
-      : pivots(n), patterns(n), row_patterns(n), candidates(n), lower_start(n + 1), lower_columns(n * n), upper_start(n + 1),
-        upper_columns(n * n), lower_values(n * n), upper_values(n * n), diagonal(n) {}
+      : pivots(n), patterns(n), row_patterns(n), candidates(n), lower_start(n + 1), lower_columns(n * n),
+        upper_start(n + 1), upper_columns(n * n), lower_values(n * n), upper_values(n * n), diagonal(n) {}
 
   // From the tracked patterns: L's row i gets column j < i where column j
   // holds row i; U's row i gets column j > i likewise.
@@ -273,7 +275,7 @@ struct LuContent {
     std::fill(upper_start.begin(), upper_start.end(), 0);
     for (sunindextype j = 0; j < n; ++j)
       for (RowSet m = patterns[j]; m != 0; m &= m - 1) {
-        const sunindextype i = __builtin_ctzll(m);
+        const sunindextype i = first_index(m);
         if (i > j) ++lower_start[i + 1];
         if (i < j) ++upper_start[i + 1];
       }
@@ -285,14 +287,14 @@ struct LuContent {
     std::copy(lower_start.begin(), lower_start.begin() + n, next.begin());
     for (sunindextype j = 0; j < n; ++j)
       for (RowSet m = patterns[j] & (~RowSet(0) << j << 1); m != 0; m &= m - 1) {
-        const sunindextype i = __builtin_ctzll(m), at = next[i]++;
+        const sunindextype i = first_index(m), at = next[i]++;
         lower_columns[at] = j;
         lower_values[at] = a[j * n + i];
       }
     std::copy(upper_start.begin(), upper_start.begin() + n, next.begin());
     for (sunindextype j = n - 1; j > 0; --j)
       for (RowSet m = patterns[j] & ~(~RowSet(0) << j); m != 0; m &= m - 1) {
-        const sunindextype i = __builtin_ctzll(m), at = next[i]++;
+        const sunindextype i = first_index(m), at = next[i]++;
         upper_columns[at] = j;
         upper_values[at] = a[j * n + i];
       }
@@ -352,13 +354,13 @@ sunindextype factor_tracked(double* a, sunindextype n, LuContent& lu) {
   std::fill(row_pattern, row_pattern + n, RowSet(0));
   for (sunindextype j = 0; j < n; ++j) {
     pattern[j] = non_zero_rows(a + j * n, n);
-    for (RowSet m = pattern[j]; m != 0; m &= m - 1) row_pattern[__builtin_ctzll(m)] |= RowSet(1) << j;
+    for (RowSet m = pattern[j]; m != 0; m &= m - 1) row_pattern[first_index(m)] |= RowSet(1) << j;
   }
   for (sunindextype k = 0; k < n; ++k) {
     double* column_k = a + k * n;
     sunindextype pivot = k;
     for (RowSet m = pattern[k] & (~RowSet(0) << k); m != 0; m &= m - 1) {
-      const sunindextype i = __builtin_ctzll(m);
+      const sunindextype i = first_index(m);
       if (std::abs(column_k[i]) > std::abs(column_k[pivot])) pivot = i;
     }
     pivots[k] = pivot;
@@ -366,7 +368,7 @@ sunindextype factor_tracked(double* a, sunindextype n, LuContent& lu) {
     if (pivot != k) {
       const RowSet both = (RowSet(1) << k) | (RowSet(1) << pivot);
       for (RowSet m = row_pattern[k] | row_pattern[pivot]; m != 0; m &= m - 1) {
-        const sunindextype j = __builtin_ctzll(m);
+        const sunindextype j = first_index(m);
         std::swap(a[j * n + pivot], a[j * n + k]);
         const RowSet held = pattern[j] & both;
         if (held != both) pattern[j] ^= both;  // only one of the two is held: it moves
@@ -376,19 +378,19 @@ sunindextype factor_tracked(double* a, sunindextype n, LuContent& lu) {
     const RowSet later = ~RowSet(0) << k << 1;  // rows or columns after k
     const RowSet below = pattern[k] & later, right = row_pattern[k] & later;
     const double multiplier = 1.0 / column_k[k];
-    for (RowSet m = below; m != 0; m &= m - 1) column_k[__builtin_ctzll(m)] *= multiplier;
+    for (RowSet m = below; m != 0; m &= m - 1) column_k[first_index(m)] *= multiplier;
     for (RowSet c = right; c != 0; c &= c - 1) {
-      const sunindextype j = __builtin_ctzll(c);
+      const sunindextype j = first_index(c);
       double* column_j = a + j * n;
       pattern[j] |= below;
       const double a_kj = column_j[k];
       if (a_kj == 0.0) continue;  // as the dense algorithm: nothing to subtract
       for (RowSet m = below; m != 0; m &= m - 1) {
-        const sunindextype i = __builtin_ctzll(m);
+        const sunindextype i = first_index(m);
         column_j[i] -= a_kj * column_k[i];
       }
     }
-    for (RowSet m = below; m != 0; m &= m - 1) row_pattern[__builtin_ctzll(m)] |= right;
+    for (RowSet m = below; m != 0; m &= m - 1) row_pattern[first_index(m)] |= right;
   }
   lu.copy_tracked_factors(a, n);
   return 0;
