@@ -67,9 +67,14 @@ double median_of(const std::vector<double>& values) {
   if (count == 0) return 0.0;
   if (lo == hi) return lo;
   constexpr std::size_t bins = 1 << 16;
-  double scale = double(bins) / (hi - lo);  // 0 if the span overflows: one bin, still exact
-  if (!std::isfinite(scale)) scale = 0.0;   // a subnormal span: likewise
-  auto bin_of = [&](double v) { return std::min(bins - 1, std::size_t((v - lo) * scale)); };
+  // A span beyond double's range, or a subnormal one, gives a scale of 0:
+  // one bin, still exact. (inf x 0 is NaN: bin 0 too, before any cast.)
+  double scale = double(bins) / (hi - lo);
+  if (!std::isfinite(scale)) scale = 0.0;
+  auto bin_of = [&](double v) {
+    const double at = (v - lo) * scale;
+    return at >= double(bins - 1) ? bins - 1 : at > 0.0 ? std::size_t(at) : 0;
+  };
   std::vector<std::size_t> histogram(bins, 0);
   for (const double v : values)
     if (std::isfinite(v)) ++histogram[bin_of(v)];
