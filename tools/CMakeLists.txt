@@ -12,9 +12,9 @@ add_executable(bcg ${BCG_TOOL_SOURCES})
 target_compile_definitions(bcg PRIVATE BCG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(bcg PRIVATE bcg_tool_parts)
 # The command files parse options, check inputs and call the libraries, where
-# the work is; at -O1 they compile in half the time (CLI11, JSON and TOML are
-# header-only) and run no slower where it matters.
-target_compile_options(bcg PRIVATE -O1)
+# the work is: in a Release build, -O1 compiles them in two thirds of the time
+# (CLI11, JSON and TOML are header-only) and they run no slower.
+target_compile_options(bcg PRIVATE $<$<CONFIG:Release>:-O1>)
 if(MPI_CXX_FOUND)
   # The MPI calls live in bcg-mpi.so beside bcg, opened only for a distributed
   # study (mpi/transport.hpp says why).
