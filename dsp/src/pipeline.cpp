@@ -51,6 +51,23 @@ void check_config(const PipelineConfig& config) {
   if (!(config.epoch_s >= 0)) fail_usage("dsp.epoch_s", format("%g", config.epoch_s), "0 (off) or a window in seconds");
 }
 
+// work(from, to) over [0, count) in two halves, the second on another
+// thread. Each half makes its own resampler or lag search (FFTW plans are per
+// thread, see fft.cpp), and each item is computed as it would be alone, so
+// the results do not depend on the split.
+template <class Work>
+void in_two_halves(std::size_t count, Work&& work) {
+  constexpr std::size_t worth_a_thread = 32;
+  if (count < worth_a_thread) {
+    work(std::size_t{0}, count);
+    return;
+  }
+  const std::size_t half = count / 2;
+  auto second = std::async(std::launch::async, [&] { work(half, count); });
+  work(std::size_t{0}, half);  // should it throw, the future still waits for its thread
+  second.get();
+}
+
 // Steps 4-8 on the beats at `candidates`; writes correlation, lag and the
 // correlation-test fate into `beats`. Empty when no waveform survives.
 std::optional<Template> average(std::span<const double> filtered, std::vector<Beat>& beats,
@@ -74,11 +91,13 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
     std::stable_sort(by_length.begin(), by_length.end(), [&](std::size_t a, std::size_t b) {
       return beats[candidates[a]].end - beats[candidates[a]].start < beats[candidates[b]].end - beats[candidates[b]].start;
     });
-    detail::TwoStepFourierResampler resampler(median_length, samples);
-    for (std::size_t k : by_length) {
-      const Beat& beat = beats[candidates[k]];
-      resampler.resample(filtered.subspan(beat.start, beat.end - beat.start), row(k));
-    }
+    in_two_halves(count, [&](std::size_t from, std::size_t to) {
+      detail::TwoStepFourierResampler resampler(median_length, samples);
+      for (std::size_t j = from; j < to; ++j) {
+        const Beat& beat = beats[candidates[by_length[j]]];
+        resampler.resample(filtered.subspan(beat.start, beat.end - beat.start), row(by_length[j]));
+      }
+    });
   } else {
     for (std::size_t k = 0; k < count; ++k) {
       const Beat& beat = beats[candidates[k]];
@@ -98,30 +117,36 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   // time, the rows' values are copied column by column, so that each
   // sample's values lie together for the selection.
   constexpr std::size_t block = 16;
-  std::vector<double> columns(block * count);
   auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
     const std::size_t height = rows.size();
     std::vector<double> out(samples);
-    for (std::size_t s0 = 0; s0 < samples; s0 += block) {
-      const std::size_t width = std::min(block, samples - s0);
-      for (std::size_t r = 0; r < height; ++r) {
-        const double* from = matrix.get() + rows[r] * samples + s0;
-        for (std::size_t s = 0; s < width; ++s) columns[s * height + r] = from[s];
+    in_two_halves((samples + block - 1) / block, [&](std::size_t first_block, std::size_t end_block) {
+      std::vector<double> columns(block * height);
+      for (std::size_t s0 = first_block * block; s0 < std::min(samples, end_block * block); s0 += block) {
+        const std::size_t width = std::min(block, samples - s0);
+        for (std::size_t r = 0; r < height; ++r) {
+          const double* from = matrix.get() + rows[r] * samples + s0;
+          for (std::size_t s = 0; s < width; ++s) columns[s * height + r] = from[s];
+        }
+        for (std::size_t s = 0; s < width; ++s)
+          out[s0 + s] = detail::percentile_in_place(std::span<double>(columns.data() + s * height, height), 50.0);
       }
-      for (std::size_t s = 0; s < width; ++s)
-        out[s0 + s] = detail::percentile_in_place(std::span<double>(columns.data() + s * height, height), 50.0);
-    }
+    });
     return out;
   };
   std::vector<std::size_t> all(count);
   std::iota(all.begin(), all.end(), std::size_t{0});
   const auto reference = samplewise_median(all);
   const double max_lag = config.align.max_lag_s / dt;
-  detail::LagSearch lag_search(reference, samples);
+  std::vector<LagFit> fits(count);
+  in_two_halves(count, [&](std::size_t from, std::size_t to) {
+    detail::LagSearch lag_search(reference, samples);
+    for (std::size_t k = from; k < to; ++k) fits[k] = lag_search.fit(row(k));
+  });
   std::vector<std::size_t> kept;
   for (std::size_t k = 0; k < count; ++k) {
     Beat& beat = beats[candidates[k]];
-    const LagFit fit = lag_search.fit(row(k));
+    const LagFit& fit = fits[k];
     beat.correlation = fit.correlation;
     beat.lag_s = double(fit.lag) * dt;
     if (fit.correlation < config.align.min_correlation) beat.status = BeatStatus::low_correlation;
