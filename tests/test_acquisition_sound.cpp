@@ -343,6 +343,54 @@ TEST(SoundReaderBadInput, RandomBytesNamedWavAreRefused) {
   expect_one_line_error(run_bcg({"info", path.string()}), 1, {"noise.wav", "libsndfile", "expected"});
 }
 
+// libsndfile 1.2 counts a LIST chunk's bytes in 32 bits: a sub-chunk size that
+// wraps the count sends sf_open into an endless loop (a fuzzer found it). Such
+// a file is refused before sf_open; one whose sub-chunk merely overruns the
+// list, which libsndfile skips, is still read.
+TEST(SoundReaderBadInput, ListSubChunkSizeThatWrapsLibsndfilesCountIsRefusedAndAnOverrunIsRead) {
+  ScratchDir dir;
+  const auto source = dir / "listed.wav";
+  {
+    SoundFile out(source, SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 1000);
+    ASSERT_NE(out.file, nullptr);
+    sf_set_string(out.file, SF_STR_TITLE, "night 3");
+    sf_set_string(out.file, SF_STR_COMMENT, "bed BCG");
+    const auto x = test_signal(500, 1, 1000.0);
+    ASSERT_EQ(sf_writef_double(out.file, x.data(), 500), 500);
+  }
+  const std::string bytes = read_bytes(source);
+  const auto info = bytes.find("INFO");
+  ASSERT_NE(info, std::string::npos);
+  ASSERT_EQ(bytes.substr(info - 8, 4), "LIST");
+  const std::size_t sub_chunk = info + 4;  // the first string's sub-chunk
+  const auto with_sub_chunk = [&](const char* id, std::uint32_t size) {
+    std::string changed = bytes;
+    changed.replace(sub_chunk, 4, id);
+    for (int i = 0; i < 4; ++i) changed[sub_chunk + 4 + std::size_t(i)] = char((size >> (8 * i)) & 0xFF);
+    return changed;
+  };
+
+  // 0xFFFFFFF7 plus the 12 bytes counted before it wraps to 4: an unknown
+  // marker's size is then skipped backwards, for ever.
+  const auto looping = dir / "looping.wav";
+  const std::string looping_bytes = with_sub_chunk("Ixyz", 0xFFFFFFF7u);
+  bcg::test::write_text(looping, looping_bytes);
+  expect_one_line_error(run_bcg({"info", looping.string()}), 1,
+                        {"looping.wav", "Ixyz", "LIST chunk at byte " + std::to_string(info - 8), "4294967287"});
+  EXPECT_EQ(read_bytes(looping), looping_bytes);
+
+  // A size past the list but short of wrapping: libsndfile drops the strings and reads the samples.
+  const auto overrun = dir / "overrun.wav";
+  bcg::test::write_text(overrun, with_sub_chunk("Ixyz", 0x7FFF0000u));
+  const auto read = run_bcg({"info", overrun.string()});
+  EXPECT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_EQ(acq::read(overrun).channels.at(0).samples.size(), 500u);
+  // A known string marker of that size stops libsndfile's walk before any count wraps.
+  const auto text = dir / "text.wav";
+  bcg::test::write_text(text, with_sub_chunk("ICMT", 0xFFFFFFF7u));
+  EXPECT_EQ(acq::read(text).channels.at(0).samples.size(), 500u);
+}
+
 TEST(SoundReaderBadInput, ChannelCountMismatchIsAUsageError) {
   ScratchDir dir;
   const auto path = dir / "four.wav";

@@ -24,6 +24,8 @@
 #include <fstream>
 #include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "readers.hpp"
 
@@ -99,62 +101,168 @@ std::uint64_t unpack(const unsigned char* p, int n, bool big_endian) {
   return value;
 }
 
+bool has_id(const unsigned char* p, const char* tag) { return std::memcmp(p, tag, 4) == 0; }
+
+constexpr std::uint64_t unknown32 = 0xFFFFFFFFu;
+
+// A four-character code for a message, other bytes as \xNN.
+std::string printable_id(const unsigned char* p) {
+  std::string text;
+  for (int i = 0; i < 4; ++i) {
+    if (p[i] >= 32 && p[i] < 127) {
+      text += char(p[i]);
+    } else {
+      static const char hex[] = "0123456789abcdef";
+      text += "\\x";
+      text += hex[p[i] >> 4];
+      text += hex[p[i] & 15];
+    }
+  }
+  return text;
+}
+
+// Bytes of the file at an offset, for walking its header; fewer (or none) near its end.
+struct ContainerBytes {
+  std::ifstream in;
+  explicit ContainerBytes(const std::filesystem::path& path) : in(path, std::ios::binary) {}
+  std::size_t read(std::uint64_t offset, unsigned char* out, std::size_t n) {
+    in.clear();
+    in.seekg(std::streamoff(offset));
+    in.read(reinterpret_cast<char*>(out), std::streamsize(n));
+    return std::size_t(in.gcount());
+  }
+};
+
+// One top-level chunk of a RIFF/RIFX/RF64 or AIFF/AIFC file.
+struct Chunk {
+  std::array<unsigned char, 4> id{};
+  std::uint64_t offset = 0;  // of its 8-byte header
+  std::uint64_t size = 0;    // as stated (for RF64 data, the ds64 size)
+  bool is(const char* tag) const { return has_id(id.data(), tag); }
+};
+
+struct Container {
+  bool riff_family = false, aiff = false, big_endian = false;
+  std::vector<Chunk> chunks;
+};
+
+// The top-level chunks, walked as libsndfile walks them (past the data
+// chunk too, where INFO lists often follow), up to 10000 of them.
+Container top_level_chunks(ContainerBytes& file, std::uint64_t file_size) {
+  std::array<unsigned char, 12> head{};
+  Container container;
+  if (file.read(0, head.data(), head.size()) < 12) return container;
+  const bool rifx = has_id(head.data(), "RIFX"), rf64 = has_id(head.data(), "RF64");
+  container.riff_family = has_id(head.data(), "RIFF") || rifx || rf64;
+  container.aiff = has_id(head.data(), "FORM") && (has_id(head.data() + 8, "AIFF") || has_id(head.data() + 8, "AIFC"));
+  if (!container.riff_family && !container.aiff) return container;
+  container.big_endian = rifx || container.aiff;
+
+  std::optional<std::uint64_t> ds64_data_bytes;
+  for (std::uint64_t pos = 12; container.chunks.size() < 10000 && pos + 8 <= file_size;) {
+    std::array<unsigned char, 8> header{};
+    if (file.read(pos, header.data(), header.size()) < 8) break;
+    Chunk chunk;
+    std::copy_n(header.begin(), 4, chunk.id.begin());
+    chunk.offset = pos;
+    chunk.size = unpack(header.data() + 4, 4, container.big_endian);
+    if (rf64 && chunk.is("ds64")) {
+      // ds64: 64-bit RIFF size, then the 64-bit data size.
+      std::array<unsigned char, 8> data_size{};
+      if (file.read(pos + 16, data_size.data(), data_size.size()) == 8)
+        ds64_data_bytes = unpack(data_size.data(), 8, false);
+    } else if (rf64 && chunk.is("data") && chunk.size == unknown32 && ds64_data_bytes) {
+      chunk.size = *ds64_data_bytes;
+    }
+    container.chunks.push_back(chunk);
+    pos += 8 + chunk.size + (chunk.size & 1);  // chunks are padded to an even length
+  }
+  return container;
+}
+
 // The data length the container's header states, for the containers that state
 // one (RIFF/RIFX/RF64 WAV, AIFF/AIFC, Sun/NeXT AU). Nothing when the header
 // leaves it open (0 or 0xFFFFFFFF: written while streaming) or is unreadable:
 // libsndfile has then already judged the file.
-std::optional<DataClaim> header_data_claim(const std::filesystem::path& path, std::uint64_t file_size) {
-  std::ifstream in(path, std::ios::binary);
-  std::array<unsigned char, 44> head{};
-  in.read(reinterpret_cast<char*>(head.data()), head.size());
-  const auto got = std::uint64_t(in.gcount());
-  if (got < 12) return std::nullopt;
-  const auto id = [&](const unsigned char* p, const char* tag) { return std::memcmp(p, tag, 4) == 0; };
-  constexpr std::uint64_t unknown32 = 0xFFFFFFFFu;
-
-  if (id(head.data(), ".snd") || id(head.data(), "dns.")) {
-    const bool big = id(head.data(), ".snd");
-    if (got < 12) return std::nullopt;
+std::optional<DataClaim> header_data_claim(ContainerBytes& file, const Container& container) {
+  std::array<unsigned char, 12> head{};
+  if (file.read(0, head.data(), head.size()) < 12) return std::nullopt;
+  if (has_id(head.data(), ".snd") || has_id(head.data(), "dns.")) {
+    const bool big = has_id(head.data(), ".snd");
     const auto offset = unpack(head.data() + 4, 4, big), bytes = unpack(head.data() + 8, 4, big);
     if (bytes == 0 || bytes == unknown32) return std::nullopt;
     return DataClaim{offset, bytes};
   }
-
-  const bool riff = id(head.data(), "RIFF"), rifx = id(head.data(), "RIFX"), rf64 = id(head.data(), "RF64");
-  const bool aiff = id(head.data(), "FORM") && (id(head.data() + 8, "AIFF") || id(head.data() + 8, "AIFC"));
-  if (!riff && !rifx && !rf64 && !aiff) return std::nullopt;
-  const bool big = rifx || aiff;
-
-  std::optional<std::uint64_t> ds64_data_bytes;
-  std::uint64_t pos = 12;
-  for (int chunks = 0; chunks < 10000 && pos + 8 <= file_size; ++chunks) {
-    std::array<unsigned char, 16> chunk{};
-    in.clear();
-    in.seekg(std::streamoff(pos));
-    in.read(reinterpret_cast<char*>(chunk.data()), chunk.size());
-    const auto chunk_got = std::uint64_t(in.gcount());
-    if (chunk_got < 8) return std::nullopt;
-    const std::uint64_t size = unpack(chunk.data() + 4, 4, big);
-    if (rf64 && id(chunk.data(), "ds64")) {
-      // ds64: 64-bit RIFF size, then the 64-bit data size.
-      std::array<unsigned char, 8> data_size{};
-      in.clear();
-      in.seekg(std::streamoff(pos + 16));
-      in.read(reinterpret_cast<char*>(data_size.data()), data_size.size());
-      if (in.gcount() == 8) ds64_data_bytes = unpack(data_size.data(), 8, false);
-    } else if (!aiff && id(chunk.data(), "data")) {
-      const std::uint64_t bytes = (rf64 && size == unknown32 && ds64_data_bytes) ? *ds64_data_bytes : size;
-      if (bytes == 0 || bytes == unknown32) return std::nullopt;
-      return DataClaim{pos + 8, bytes};
-    } else if (aiff && id(chunk.data(), "SSND")) {
-      if (chunk_got < 12 || size < 8) return std::nullopt;
-      const std::uint64_t skip = unpack(chunk.data() + 8, 4, true);  // SSND "offset" field
-      if (size - 8 < skip) return std::nullopt;
-      return DataClaim{pos + 16 + skip, size - 8 - skip};
+  for (const Chunk& chunk : container.chunks) {
+    if (container.riff_family && chunk.is("data")) {
+      if (chunk.size == 0 || chunk.size == unknown32) return std::nullopt;
+      return DataClaim{chunk.offset + 8, chunk.size};
     }
-    pos += 8 + size + (size & 1);  // chunks are padded to an even length
+    if (container.aiff && chunk.is("SSND")) {
+      std::array<unsigned char, 4> skip_field{};  // SSND's "offset" field
+      if (chunk.size < 8 || file.read(chunk.offset + 8, skip_field.data(), 4) < 4) return std::nullopt;
+      const std::uint64_t skip = unpack(skip_field.data(), 4, true);
+      if (chunk.size - 8 < skip) return std::nullopt;
+      return DataClaim{chunk.offset + 16 + skip, chunk.size - 8 - skip};
+    }
   }
   return std::nullopt;
+}
+
+// libsndfile 1.2 walks a LIST (or INFO) chunk's sub-chunks counting the bytes
+// read in 32 bits. A sub-chunk whose size wraps that count past 2^32 makes
+// it skip backwards, and sf_open then parses the same bytes forever. The walk
+// is mirrored here (its marker cases and its stops) so that exactly those
+// files are refused, before sf_open, and every file it reads still opens.
+void refuse_list_chunks_libsndfile_loops_on(ContainerBytes& file, const Container& container,
+                                            const std::filesystem::path& path, std::uint64_t file_size) {
+  if (!container.riff_family) return;
+  static const char* const text_markers[] = {"ISFT", "ICOP", "IARL", "IART", "ICMT", "ICRD", "IENG",
+                                             "IGNR", "INAM", "IPRD", "ISBJ", "ISRC", "IAUT", "ITRK"};
+  constexpr std::uint32_t text_buffer_bytes = 2048;
+  for (const Chunk& list : container.chunks) {
+    if (!list.is("LIST") && !list.is("INFO")) continue;
+    const std::uint64_t start = list.offset + 8;
+    auto length = std::uint32_t(std::min<std::uint64_t>(list.size, unknown32));
+    if (start + length > file_size) length = std::uint32_t(file_size - std::min(start, file_size));
+    if (length <= 8) continue;
+    std::uint32_t bytes_read = 0;  // 32 bits, as libsndfile counts
+    std::uint64_t at = start;
+    for (int sub_chunks = 0; bytes_read < length && sub_chunks < 1'000'000; ++sub_chunks) {
+      std::array<unsigned char, 12> head{};
+      const std::size_t got = file.read(at, head.data(), head.size());
+      if (got < 4) break;
+      const auto is = [&](const char* tag) { return has_id(head.data(), tag); };
+      bytes_read += 4;
+      if (is("INFO") || is("adtl")) {  // bare markers without a size
+        at += 4;
+        continue;
+      }
+      if (is("exif") || is("data") || unpack(head.data(), 4, false) == 0) break;
+      const bool label = is("labl");
+      if (got < (label ? 12u : 8u)) break;
+      const auto stated = std::uint32_t(unpack(head.data() + 4, 4, container.big_endian));
+      std::uint32_t size = stated;
+      bytes_read += label ? 8 : 4;
+      if (label) size -= 4;  // the cue-point id is counted in the size
+      size += size & 1;
+      const bool text = label || std::any_of(std::begin(text_markers), std::end(text_markers), is);
+      if (text && (size < (label ? 1u : 0u) || size >= text_buffer_bytes)) break;
+      if (std::uint64_t(bytes_read) + size > length) {
+        if (std::uint32_t(bytes_read + size) <= length)
+          fail_data(path.string() + " (byte " + std::to_string(at) + ")",
+                    "a sub-chunk '" + printable_id(head.data()) + "' of the LIST chunk at byte " +
+                        std::to_string(list.offset) + " claiming " + std::to_string(stated) +
+                        " bytes, far beyond the chunk's " + std::to_string(length),
+                    "a sound file whose metadata chunks fit inside each other (libsndfile would read this "
+                    "one forever)");
+        break;  // libsndfile stops there: too big
+      }
+      if (is("DISP") || is("ltxt") || is("note")) break;
+      bytes_read += size;
+      at += (label ? 12 : 8) + std::uint64_t(size);
+    }
+  }
 }
 
 // ISO 8601 from a Broadcast WAV origination date and time ("yyyy-mm-dd",
@@ -256,6 +364,10 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
   const std::uint64_t file_size = std::filesystem::file_size(path, ec);
   if (ec) (void)load_file(path);  // the clear message for a missing or unreadable file
 
+  ContainerBytes bytes(path);
+  const Container container = top_level_chunks(bytes, file_size);
+  refuse_list_chunks_libsndfile_loops_on(bytes, container, path, file_size);
+
   SF_INFO info{};
   SndfileHandle file(sf_open(path.c_str(), SFM_READ, &info));
   if (!file)
@@ -276,7 +388,7 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
 
   // The header's claim, whichever of libsndfile's count and the container's is larger.
   const unsigned sample_bytes = bytes_per_sample(info.format);
-  const auto claim = header_data_claim(path, file_size);
+  const auto claim = header_data_claim(bytes, container);
   std::uint64_t claimed_frames = info.frames > 0 && info.frames != SF_COUNT_MAX ? std::uint64_t(info.frames) : 0;
   if (claim && sample_bytes) claimed_frames = std::max(claimed_frames, claim->bytes / (sample_bytes * channels));
 
