@@ -1,7 +1,10 @@
 // The compiled vector, matrix and LU kernels against SUNDIALS' own: the same
 // numbers, bit for bit, on random data and on the special cases the serial
-// vector treats apart (a = b, a = -b, a = +-1, outputs aliasing inputs).
+// vector treats apart (a = b, a = -b, a = +-1, outputs aliasing inputs); the
+// LU solve, which multiplies where SUNDIALS divides, to within a few ulps.
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -143,11 +146,20 @@ int expect_same_lu(sunindextype n, const std::vector<double>& matrix, const std:
   if (library_flag == 0 && compiled_flag == 0) {
     EXPECT_EQ(SUNLinSolSolve(library, A1, x1, b, 0.0), SUNLS_SUCCESS);
     EXPECT_EQ(SUNLinSolSolve(compiled, A2, x2, b, 0.0), SUNLS_SUCCESS);
-    for (sunindextype i = 0; i < n; ++i) EXPECT_EQ(NV_Ith_S(x1, i), NV_Ith_S(x2, i)) << label << ", x[" << i << "]";
-    // In place (x = b), as a solver may be called.
-    N_VScale(1.0, b, x2);
-    EXPECT_EQ(SUNLinSolSolve(compiled, A2, x2, x2, 0.0), SUNLS_SUCCESS);
-    for (sunindextype i = 0; i < n; ++i) EXPECT_EQ(NV_Ith_S(x1, i), NV_Ith_S(x2, i)) << label << ", in place x[" << i << "]";
+    // Same factors; the solve multiplies by U's inverted diagonal where
+    // SUNDIALS divides, so each unknown may move by a few ulps of the largest.
+    double largest = 0, worst = 0;
+    for (sunindextype i = 0; i < n; ++i) {
+      largest = std::max(largest, std::abs(NV_Ith_S(x1, i)));
+      worst = std::max(worst, std::abs(NV_Ith_S(x1, i) - NV_Ith_S(x2, i)));
+    }
+    EXPECT_LE(worst, 16 * std::numeric_limits<double>::epsilon() * largest) << label;
+    // In place (x = b), as a solver may be called: the same numbers.
+    N_Vector x3 = N_VClone(b);
+    N_VScale(1.0, b, x3);
+    EXPECT_EQ(SUNLinSolSolve(compiled, A2, x3, x3, 0.0), SUNLS_SUCCESS);
+    for (sunindextype i = 0; i < n; ++i) EXPECT_EQ(NV_Ith_S(x2, i), NV_Ith_S(x3, i)) << label << ", in place x[" << i << "]";
+    N_VDestroy(x3);
   }
   SUNLinSolFree(library);
   SUNLinSolFree(compiled);
@@ -159,7 +171,7 @@ int expect_same_lu(sunindextype n, const std::vector<double>& matrix, const std:
   return swaps;
 }
 
-TEST(ModelKernels, DenseLuEqualsSundialsDenseSolverBitForBit) {
+TEST(ModelKernels, DenseLuFactorsEqualSundialsBitForBitAndSolutionsWithinUlps) {
   for (sunindextype n : {1, 2, 5, 26, 40, 64, 70}) {  // 70: beyond the tracked patterns' 64 rows
     std::mt19937_64 random(static_cast<unsigned>(n));
     std::uniform_real_distribution<double> value(-1.0, 1.0);
@@ -172,7 +184,7 @@ TEST(ModelKernels, DenseLuEqualsSundialsDenseSolverBitForBit) {
 
 // Sparse systems, where our factorization follows each column's non-zeros:
 // rows swapped by pivoting, and entries the structure holds that cancel to an
-// exact zero, must still give SUNDIALS' factors and solution, bit for bit.
+// exact zero, must still give SUNDIALS' factors, bit for bit, and its solution.
 TEST(ModelKernels, SparseLuWithPivotingAndCancellationEqualsSundials) {
   // Rows 0 and 1 agree in column 1, so eliminating column 0 leaves an exact
   // zero on the diagonal of row 1 and column 1 must pivot to row 2.

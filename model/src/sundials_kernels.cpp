@@ -250,7 +250,8 @@ SUNMatrix clone_matrix(SUNMatrix A) {
 // factors' non-zeros are then copied out by row, so that substitution keeps
 // each running sum in a register. Entries known to be zero are skipped, which
 // leaves every sum as it was, and each row receives its terms in the order the
-// column-oriented algorithm gives them, so the factors are SUNDIALS' own.
+// column-oriented algorithm gives them, so the factors are SUNDIALS' own, bit
+// for bit.
 using RowSet = std::uint64_t;
 constexpr sunindextype max_tracked_rows = 64;
 sunindextype first_index(RowSet set) { return static_cast<sunindextype>(std::countr_zero(set)); }
@@ -261,12 +262,12 @@ struct LuContent {
   std::vector<sunindextype> candidates;                    // scratch for the dense scan
   std::vector<sunindextype> lower_start, lower_columns;    // L's row i: lower_columns[lower_start[i] ..], ascending
   std::vector<sunindextype> upper_start, upper_columns;    // U's row i right of the diagonal, descending
-  std::vector<double> lower_values, upper_values, diagonal;
+  std::vector<double> lower_values, upper_values, inverse_diagonal;  // 1 / U's diagonal, from the factorization
   sunindextype last_flag = 0;
 
   explicit LuContent(std::size_t n)
       : pivots(n), patterns(n), row_patterns(n), candidates(n), lower_start(n + 1), lower_columns(n * n),
-        upper_start(n + 1), upper_columns(n * n), lower_values(n * n), upper_values(n * n), diagonal(n) {}
+        upper_start(n + 1), upper_columns(n * n), lower_values(n * n), upper_values(n * n), inverse_diagonal(n) {}
 
   // From the tracked patterns: L's row i gets column j < i where column j
   // holds row i; U's row i gets column j > i likewise.
@@ -298,7 +299,6 @@ struct LuContent {
         upper_columns[at] = j;
         upper_values[at] = a[j * n + i];
       }
-    for (sunindextype i = 0; i < n; ++i) diagonal[i] = a[i * n + i];
   }
 
   // From the dense factors: every non-zero.
@@ -319,7 +319,6 @@ struct LuContent {
         upper_values[upper] = v;
         upper += v != 0.0;
       }
-      diagonal[i] = a[i * n + i];
     }
     lower_start[n] = lower;
     upper_start[n] = upper;
@@ -378,6 +377,7 @@ sunindextype factor_tracked(double* a, sunindextype n, LuContent& lu) {
     const RowSet later = ~RowSet(0) << k << 1;  // rows or columns after k
     const RowSet below = pattern[k] & later, right = row_pattern[k] & later;
     const double multiplier = 1.0 / column_k[k];
+    lu.inverse_diagonal[k] = multiplier;  // column k's pivot is U's diagonal entry
     for (RowSet m = below; m != 0; m &= m - 1) column_k[first_index(m)] *= multiplier;
     for (RowSet c = right; c != 0; c &= c - 1) {
       const sunindextype j = first_index(c);
@@ -417,6 +417,7 @@ sunindextype factor_dense(double* a, sunindextype n, LuContent& lu) {
     // Below the diagonal, only the candidates can be non-zero; after the
     // swap row `pivot` holds the old diagonal entry, which may be zero.
     const double multiplier = 1.0 / column_k[k];
+    lu.inverse_diagonal[k] = multiplier;
     sunindextype below = 0;
     for (sunindextype r = 0; r < count; ++r) {
       const sunindextype i = rows[r];
@@ -439,7 +440,10 @@ sunindextype factor(double* a, sunindextype n, LuContent& lu) {
   return n <= max_tracked_rows ? factor_tracked(a, n, lu) : factor_dense(a, n, lu);
 }
 
-// Solves (LU) x = P b in place in b, one row at a time.
+// Solves (LU) x = P b in place in b, one row at a time. Back-substitution
+// multiplies by U's inverted diagonal where SUNDIALS divides: the division's
+// latency was the longest link of the chain from one unknown to the next,
+// and the solution moves by about an ulp (1e-15 relative in the tests).
 BCG_SCALAR_LOOPS void substitute(const LuContent& lu, sunindextype n, double* b) {
   const sunindextype* pivots = lu.pivots.data();
   for (sunindextype k = 0; k < n; ++k)
@@ -456,7 +460,7 @@ BCG_SCALAR_LOOPS void substitute(const LuContent& lu, sunindextype n, double* b)
   for (sunindextype i = n - 1; i >= 0; --i) {
     double sum = b[i];
     for (sunindextype r = lu.upper_start[i]; r < lu.upper_start[i + 1]; ++r) sum -= values[r] * b[columns[r]];
-    b[i] = sum / lu.diagonal[i];
+    b[i] = sum * lu.inverse_diagonal[i];
   }
 }
 

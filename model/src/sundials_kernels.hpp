@@ -2,7 +2,9 @@
 // dense matrix and dense linear solver. Debian 12 ships SUNDIALS 6.4.1 built
 // without optimisation, and for the circuit's 26 unknowns these kernels were
 // most of a simulation's time. Each does the same arithmetic in the same
-// order as the one it replaces, so results are unchanged, bit for bit.
+// order as the one it replaces, so results are unchanged, bit for bit; the
+// one exception is the LU solve's division by U's diagonal, made a
+// multiplication by its inverse (the factors themselves are unchanged).
 #pragma once
 
 #include <nvector/nvector_serial.h>
