@@ -260,8 +260,16 @@ const ModeSystem& ModeCache::get(std::uint32_t open_valves) {
   const Eigen::MatrixXd G0 = lu.solve(A[0]);
   mode->G0 = rows(G0);
   mode->D0 = rows(drive_rows(G0, -1));
+  // A chamber's matrix holds only its elastance column(s): solve for those
+  // (a zero column of A is a zero column of G).
+  auto solve_non_zero_columns = [&](const Eigen::MatrixXd& Ak) {
+    Eigen::MatrixXd Gk = Eigen::MatrixXd::Zero(n, n);
+    for (Eigen::Index j = 0; j < n; ++j)
+      if ((Ak.col(j).array() != 0.0).any()) Gk.col(j) = lu.solve(Ak.col(j));
+    return Gk;
+  };
   for (std::size_t k = 0; k < chambers; ++k) {
-    const Eigen::MatrixXd Gk = lu.solve(A[k + 1]);
+    const Eigen::MatrixXd Gk = solve_non_zero_columns(A[k + 1]);
     const Eigen::VectorXd hk = lu.solve(b[k]);
     mode->G.push_back(entries(Gk));
     mode->h.push_back(entries(hk));

@@ -40,6 +40,14 @@ namespace {
 #define BCG_WIDE_CLONE
 #endif
 
+// Kernels whose arithmetic is written as std::fma get a clone for processors
+// with the instruction; elsewhere the C library computes the same result.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define BCG_FMA_CLONE __attribute__((target_clones("fma", "default")))
+#else
+#define BCG_FMA_CLONE
+#endif
+
 // Rows of a few entries: GCC's in-order vectorised sum costs more than it
 // saves there.
 #if defined(__GNUC__) && !defined(__clang__)
@@ -440,11 +448,13 @@ sunindextype factor(double* a, sunindextype n, LuContent& lu) {
   return n <= max_tracked_rows ? factor_tracked(a, n, lu) : factor_dense(a, n, lu);
 }
 
-// Solves (LU) x = P b in place in b, one row at a time. Back-substitution
-// multiplies by U's inverted diagonal where SUNDIALS divides: the division's
-// latency was the longest link of the chain from one unknown to the next,
-// and the solution moves by about an ulp (1e-15 relative in the tests).
-BCG_SCALAR_LOOPS void substitute(const LuContent& lu, sunindextype n, double* b) {
+// Solves (LU) x = P b in place in b, one row at a time. Each unknown waits
+// for the ones before it, so latency decides: each term is one fused
+// multiply-add, and back-substitution multiplies by U's inverted diagonal
+// where SUNDIALS divides. The solution moves by an ulp or two (1e-15
+// relative in the tests), the same on every processor: the clone for those
+// without FMA gets std::fma's exact rounding from the C library.
+BCG_SCALAR_LOOPS BCG_FMA_CLONE void substitute(const LuContent& lu, sunindextype n, double* b) {
   const sunindextype* pivots = lu.pivots.data();
   for (sunindextype k = 0; k < n; ++k)
     if (pivots[k] != k) std::swap(b[k], b[pivots[k]]);
@@ -452,14 +462,14 @@ BCG_SCALAR_LOOPS void substitute(const LuContent& lu, sunindextype n, double* b)
   const double* values = lu.lower_values.data();
   for (sunindextype i = 1; i < n; ++i) {
     double sum = b[i];
-    for (sunindextype r = lu.lower_start[i]; r < lu.lower_start[i + 1]; ++r) sum -= values[r] * b[columns[r]];
+    for (sunindextype r = lu.lower_start[i]; r < lu.lower_start[i + 1]; ++r) sum = std::fma(-values[r], b[columns[r]], sum);
     b[i] = sum;
   }
   columns = lu.upper_columns.data();
   values = lu.upper_values.data();
   for (sunindextype i = n - 1; i >= 0; --i) {
     double sum = b[i];
-    for (sunindextype r = lu.upper_start[i]; r < lu.upper_start[i + 1]; ++r) sum -= values[r] * b[columns[r]];
+    for (sunindextype r = lu.upper_start[i]; r < lu.upper_start[i + 1]; ++r) sum = std::fma(-values[r], b[columns[r]], sum);
     b[i] = sum * lu.inverse_diagonal[i];
   }
 }
