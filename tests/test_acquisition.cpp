@@ -166,6 +166,44 @@ TEST(Clipping, FlatRunsAtTheExtremesWithoutAStatedRange) {
   EXPECT_DOUBLE_EQ(acq::clipped_fraction(make_channel("flat", "", std::vector<double>(50, 2.0))), 0.0);
 }
 
+// The definition written out plainly: runs of at least 5 samples (5 ms at
+// 1 kHz) at the largest or smallest finite value. Random signals with NaN,
+// infinities and runs across every block boundary must give the same marks.
+std::vector<std::uint8_t> clipped_by_definition(const std::vector<double>& x, std::size_t min_run) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (double v : x)
+    if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  std::vector<std::uint8_t> mask(x.size(), 0);
+  if (!(hi > lo)) return mask;
+  for (std::size_t i = 0; i < x.size();) {
+    std::size_t j = i + 1;
+    while (j < x.size() && x[j] == x[i]) ++j;
+    if ((x[i] == lo || x[i] == hi) && j - i >= min_run) std::fill(mask.begin() + long(i), mask.begin() + long(j), 1);
+    i = j;
+  }
+  return mask;
+}
+
+TEST(Clipping, RunsAtTheExtremesAmongNonFiniteValuesMatchTheDefinition) {
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> value(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<double> x(std::size_t(40 + random() % 200));
+    for (double& v : x) v = value(random);
+    const double top = 1.0 + double(trial % 3), bottom = -1.0 - double(trial % 2);
+    for (int runs = 0; runs < 4; ++runs) {
+      const std::size_t start = random() % x.size(), length = 1 + random() % 9;
+      for (std::size_t i = start; i < std::min(x.size(), start + length); ++i) x[i] = runs % 2 ? top : bottom;
+    }
+    for (int odd = 0; odd < 3; ++odd) {
+      const double specials[] = {NAN, INFINITY, -INFINITY};
+      x[random() % x.size()] = specials[odd];
+    }
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    EXPECT_EQ(acq::clipped_samples(make_channel("s", "", x)), clipped_by_definition(x, 5));
+  }
+}
+
 TEST(TimeColumn, RegularTimesGiveTheRate) {
   std::vector<double> t(1001);
   for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.25 + double(i) / 250.0;

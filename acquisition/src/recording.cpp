@@ -2,7 +2,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <numeric>
+#include <utility>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "bcg/acquisition.hpp"
 
@@ -105,8 +110,51 @@ void mark_range(const std::vector<double>& x, double lo, double hi, std::vector<
   // Within 0.1 % of the span of the limit counts as at the limit: a digitiser
   // reports its full-scale code, which a unit conversion may round.
   const double tol = 1e-3 * (hi - lo);
-  for (std::size_t i = 0; i < x.size(); ++i)
-    if (x[i] >= hi - tol || x[i] <= lo + tol) mask[i] = 1;
+  for (std::size_t i = 0; i < x.size(); ++i) mask[i] |= std::uint8_t((x[i] >= hi - tol) | (x[i] <= lo + tol));
+}
+
+// The smallest and largest finite samples (+inf and -inf when there are none).
+// NaN and infinities fail the magnitude test; SSE2's min and max keep their
+// second operand when the first is not smaller or larger, as the scalar loop.
+std::pair<double, double> finite_extremes(const std::vector<double>& x) {
+  constexpr double largest = std::numeric_limits<double>::max();
+  double lo = INFINITY, hi = -INFINITY;
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  __m128d lows = _mm_set1_pd(INFINITY), highs = _mm_set1_pd(-INFINITY);
+  const __m128d sign = _mm_set1_pd(-0.0), limit = _mm_set1_pd(largest);
+  for (; i + 2 <= x.size(); i += 2) {
+    const __m128d v = _mm_loadu_pd(x.data() + i);
+    const __m128d finite = _mm_cmple_pd(_mm_andnot_pd(sign, v), limit);
+    lows = _mm_min_pd(_mm_or_pd(_mm_and_pd(finite, v), _mm_andnot_pd(finite, _mm_set1_pd(INFINITY))), lows);
+    highs = _mm_max_pd(_mm_or_pd(_mm_and_pd(finite, v), _mm_andnot_pd(finite, _mm_set1_pd(-INFINITY))), highs);
+  }
+  double lane[2];
+  _mm_storeu_pd(lane, lows);
+  lo = std::min(lane[0], lane[1]);
+  _mm_storeu_pd(lane, highs);
+  hi = std::max(lane[0], lane[1]);
+#endif
+  for (; i < x.size(); ++i)
+    if (std::abs(x[i]) <= largest) lo = std::min(lo, x[i]), hi = std::max(hi, x[i]);
+  return {lo, hi};
+}
+
+// Whether any of x[0 .. n) equals a or b.
+bool holds_either(const double* x, std::size_t n, double a, double b) {
+  std::size_t i = 0;
+  bool found = false;
+#if defined(__SSE2__)
+  const __m128d as = _mm_set1_pd(a), bs = _mm_set1_pd(b);
+  __m128d equal = _mm_setzero_pd();
+  for (; i + 2 <= n; i += 2) {
+    const __m128d v = _mm_loadu_pd(x + i);
+    equal = _mm_or_pd(equal, _mm_or_pd(_mm_cmpeq_pd(v, as), _mm_cmpeq_pd(v, bs)));
+  }
+  found = _mm_movemask_pd(equal) != 0;
+#endif
+  for (; i < n; ++i) found |= x[i] == a || x[i] == b;
+  return found;
 }
 
 double fraction_set(const std::vector<std::uint8_t>& mask) {
@@ -124,13 +172,17 @@ std::vector<std::uint8_t> clipped_samples(const Channel& channel) {
     mark_range(x, *channel.range_min, *channel.range_max, mask);
     return mask;
   }
-  double lo = INFINITY, hi = -INFINITY;
-  for (double v : x)
-    if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  const auto [lo, hi] = finite_extremes(x);
   if (!(hi > lo)) return mask;  // flat or empty: nothing to call clipped
   const std::size_t min_run =
       std::max<std::size_t>(3, std::size_t(std::lround(0.005 * channel.rate_hz)));
+  // Runs at an extreme are rare: skip blocks holding none without a branch a sample.
+  constexpr std::size_t block = 16;
   for (std::size_t i = 0; i < x.size();) {
+    if (i % block == 0 && i + block <= x.size() && !holds_either(x.data() + i, block, lo, hi)) {
+      i += block;
+      continue;
+    }
     if (x[i] != lo && x[i] != hi) {
       ++i;
       continue;

@@ -1,9 +1,14 @@
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <future>
+#include <limits>
+#include <mutex>
 #include <numeric>
+#include <thread>
 
 #include "bcg/dsp.hpp"
 #include "bcg/dsp/waveforms.hpp"
@@ -51,10 +56,68 @@ void check_config(const PipelineConfig& config) {
   if (!(config.epoch_s >= 0)) fail_usage("dsp.epoch_s", format("%g", config.epoch_s), "0 (off) or a window in seconds");
 }
 
+// A thread kept for the second halves below, so that its FFTW plans (made
+// per thread, fft.cpp) outlive one call: a run makes four such calls, an
+// epoch run or a benchmark many more. One caller at a time claims it; another
+// (two pipelines at once) starts a thread of its own.
+class KeptThread {
+ public:
+  // Null if no thread could be started.
+  static KeptThread* instance() {
+    static KeptThread* kept = [] {
+      try {
+        return new KeptThread;  // never destroyed: it may still wait when the program exits
+      } catch (...) {
+        return static_cast<KeptThread*>(nullptr);
+      }
+    }();
+    return kept;
+  }
+  // Starts `task` there and returns true, or returns false at once if another caller holds it.
+  bool try_start(std::function<void()> task) {
+    std::lock_guard lock(mutex_);
+    if (claimed_) return false;
+    claimed_ = true;
+    done_ = false;
+    task_ = std::move(task);
+    wake_.notify_one();
+    return true;
+  }
+  // Waits for the task started by try_start and releases the thread.
+  void finish() {
+    std::unique_lock lock(mutex_);
+    finished_.wait(lock, [this] { return done_; });
+    claimed_ = false;
+  }
+
+ private:
+  KeptThread() { std::thread([this] { serve(); }).detach(); }
+  void serve() {
+    for (;;) {
+      std::function<void()> task;
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [this] { return bool(task_); });
+        task = std::move(task_);
+        task_ = nullptr;
+      }
+      task();  // does not throw: in_two_halves catches for it
+      {
+        std::lock_guard lock(mutex_);
+        done_ = true;
+      }
+      finished_.notify_all();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable wake_, finished_;
+  std::function<void()> task_;
+  bool claimed_ = false, done_ = true;
+};
+
 // work(from, to) over [0, count) in two halves, the second on another
-// thread. Each half makes its own resampler or lag search (FFTW plans are per
-// thread, see fft.cpp), and each item is computed as it would be alone, so
-// the results do not depend on the split.
+// thread. Each half makes its own resampler or lag search, and each item is
+// computed as it would be alone, so the results do not depend on the split.
 template <class Work>
 void in_two_halves(std::size_t count, Work&& work) {
   constexpr std::size_t worth_a_thread = 32;
@@ -63,9 +126,28 @@ void in_two_halves(std::size_t count, Work&& work) {
     return;
   }
   const std::size_t half = count / 2;
-  auto second = std::async(std::launch::async, [&] { work(half, count); });
-  work(std::size_t{0}, half);  // should it throw, the future still waits for its thread
-  second.get();
+  std::exception_ptr second_error;
+  auto second_half = [&] {
+    try {
+      work(half, count);
+    } catch (...) {
+      second_error = std::current_exception();
+    }
+  };
+  if (KeptThread* kept = KeptThread::instance(); kept && kept->try_start(second_half)) {
+    try {
+      work(std::size_t{0}, half);
+    } catch (...) {
+      kept->finish();
+      throw;
+    }
+    kept->finish();
+  } else {
+    auto second = std::async(std::launch::async, second_half);
+    work(std::size_t{0}, half);  // should it throw, the future still waits for its thread
+    second.get();
+  }
+  if (second_error) std::rethrow_exception(second_error);
 }
 
 // Steps 4-8 on the beats at `candidates`; writes correlation, lag and the
@@ -194,6 +276,9 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
 void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& clipped, const std::string& where) {
   const std::size_t n = x.size();
   if (clipped.size() != n) clipped.assign(n, 0);
+  bool all_finite = n > 0;  // the usual case, found by a loop that vectorises
+  for (double v : x) all_finite &= std::abs(v) <= std::numeric_limits<double>::max();
+  if (all_finite) return;
   std::size_t previous = n;  // last finite sample
   for (std::size_t i = 0; i < n; ++i) {
     if (std::isfinite(x[i])) {

@@ -77,12 +77,26 @@ constexpr std::size_t streamed_from = std::size_t{1} << 16;
 
 template <class Value>
 bool percentile_streamed(std::size_t n, Value value, double q, double& result) {
-  std::vector<std::uint32_t> counts(std::size_t{1} << 16, 0);
-  for (std::size_t i = 0; i < n; ++i) {
+  // Neighbouring samples of a smooth signal share a bucket, and each
+  // increment would wait for the one before: four histograms, one per
+  // residue of the index mod 4, added up after.
+  constexpr std::size_t buckets = std::size_t{1} << 16, lanes = 4;
+  std::vector<std::uint32_t> lane_counts(lanes * buckets, 0);
+  std::size_t i = 0;
+  for (; i + lanes <= n; i += lanes)
+    for (std::size_t lane = 0; lane < lanes; ++lane) {
+      const double v = value(i + lane);
+      if (std::isnan(v)) return false;
+      ++lane_counts[lane * buckets + (order_key(v) >> 48)];
+    }
+  for (; i < n; ++i) {
     const double v = value(i);
     if (std::isnan(v)) return false;
-    ++counts[order_key(v) >> 48];
+    ++lane_counts[order_key(v) >> 48];
   }
+  std::vector<std::uint32_t> counts(buckets);
+  for (std::size_t b = 0; b < buckets; ++b)
+    counts[b] = lane_counts[b] + lane_counts[buckets + b] + lane_counts[2 * buckets + b] + lane_counts[3 * buckets + b];
   const double position = q / 100.0 * double(n - 1);
   const auto below = static_cast<std::size_t>(std::floor(position));
   const std::size_t last_rank = std::min(n - 1, below + 1);

@@ -80,6 +80,13 @@ namespace {
 
 // The least 2^k, 3 x 2^k or 5 x 2^k not below n: fast for FFTW, and few
 // enough sizes that their plans are made once.
+// a b as std::complex computes it when the result is not NaN, without the
+// check for its recovery of infinities (a library call that keeps these
+// loops from being vectorised). The values here are finite.
+std::complex<double> times(std::complex<double> a, std::complex<double> b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+
 std::size_t fft_friendly_size(std::size_t n) {
   std::size_t size = 1;
   while (size < n) size *= 2;
@@ -123,10 +130,10 @@ void TwoStepFourierResampler::resample(std::span<const double> x, std::span<doub
   std::fill(work_.begin(), work_.end(), 0.0);
   for (std::size_t j = 0; j < nx; ++j) work_[j] = x[j] * chirp_[j];
   complex_transform(work_, false);
-  for (std::size_t k = 0; k < work_.size(); ++k) work_[k] *= kernel_spectrum_[k];
+  for (std::size_t k = 0; k < work_.size(); ++k) work_[k] = times(work_[k], kernel_spectrum_[k]);
   complex_transform(work_, true);
   bins_.resize(bins);
-  for (std::size_t k = 0; k < bins; ++k) bins_[k] = work_[k] * chirp_[k];
+  for (std::size_t k = 0; k < bins; ++k) bins_[k] = times(work_[k], chirp_[k]);
   // resample_fourier's Nyquist-bin factors of both steps; the first step's
   // output is real, so its DC and (even m) Nyquist bins have no imaginary part.
   auto nyquist_factor = [&bins = bins_](std::size_t from, std::size_t to) {
@@ -165,7 +172,7 @@ LagFit LagSearch::fit(std::span<const double> w) {
   std::fill(padded_.begin(), padded_.end(), 0.0);
   std::copy(w.begin(), w.end(), padded_.begin());
   real_forward(padded_, spectrum_);
-  for (std::size_t k = 0; k < spectrum_.size(); ++k) spectrum_[k] *= std::conj(reference_spectrum_[k]);
+  for (std::size_t k = 0; k < spectrum_.size(); ++k) spectrum_[k] = times(spectrum_[k], std::conj(reference_spectrum_[k]));
   real_inverse(spectrum_, correlation_);  // c[lag mod size] = sum w[n + lag] r[n]
   LagFit best{0, -INFINITY};
   const long span_w = static_cast<long>(waveform_length_), span_r = static_cast<long>(reference_length_);
