@@ -3,8 +3,9 @@
 // without optimisation, and for the circuit's 26 unknowns these kernels were
 // most of a simulation's time. Each does the same arithmetic in the same
 // order as the one it replaces, so results are unchanged, bit for bit; the
-// one exception is the LU solve's division by U's diagonal, made a
-// multiplication by its inverse (the factors themselves are unchanged).
+// one exception is the LU solve, which multiplies by the inverse of U's
+// diagonal where SUNDIALS divides and fuses each multiply-add (the factors
+// themselves are unchanged).
 #pragma once
 
 #include <nvector/nvector_serial.h>
