@@ -110,7 +110,7 @@ void mark_range(const std::vector<double>& x, double lo, double hi, std::vector<
   // Within 0.1 % of the span of the limit counts as at the limit: a digitiser
   // reports its full-scale code, which a unit conversion may round.
   const double tol = 1e-3 * (hi - lo);
-  for (std::size_t i = 0; i < x.size(); ++i) mask[i] |= std::uint8_t((x[i] >= hi - tol) | (x[i] <= lo + tol));
+  for (std::size_t i = 0; i < x.size(); ++i) mask[i] |= std::uint8_t(int(x[i] >= hi - tol) | int(x[i] <= lo + tol));
 }
 
 // The smallest and largest finite samples (+inf and -inf when there are none).
