@@ -103,15 +103,7 @@ TEST(FuzzCorpus, EveryHarnessHasAnEntryPoint) {
 }  // namespace
 
 // AddressSanitizer reads its defaults from here: refuse (abort on) any single
-// allocation past 512 MiB, as the fuzzers do with -malloc_limit_mb. (GCC
-// names an ASan build with __SANITIZE_ADDRESS__, clang with __has_feature.)
-#if defined(__SANITIZE_ADDRESS__)
-#define BCG_ASAN_BUILD 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define BCG_ASAN_BUILD 1
-#endif
-#endif
-#if defined(BCG_ASAN_BUILD)
+// allocation past 512 MiB, as the fuzzers do with -malloc_limit_mb. Other
+// builds never call it, so it needs no test for the sanitizer (which GCC and
+// clang would name differently).
 extern "C" const char* __asan_default_options() { return "max_allocation_size_mb=512"; }
-#endif
