@@ -277,6 +277,44 @@ TEST(ModelSolver, TighterToleranceGivesTheSameResult) {
     EXPECT_NEAR(x, y, 1e-3 * std::abs(y));
 }
 
+// The default absolute tolerance (rtol x 10 ml or ml/s) must keep the run as
+// accurate as rtol 1e-6 alone makes it: against a run at rtol 1e-10 (atol
+// 1e-12), the last cycle's volumes, flows and BCG agree to a few parts per
+// million of their range, and f_A, the most sensitive, to 1e-4 of its peak.
+// Ten times looser an absolute tolerance misses the f_A bound.
+TEST(ModelSolver, DefaultAbsoluteToleranceKeepsTheLastCycleAccurate) {
+  SimulationConfig reference_config;
+  reference_config.rtol = 1e-10;
+  reference_config.atol = 1e-12;
+  reference_config.keep_only_last_cycle = true;
+  const Simulation reference = simulate(default_circuit(), default_circuit().parameters, reference_config);
+  auto worst_error = [&](const Simulation& sim, auto series) {
+    const auto a = sim.last_cycle(), b = reference.last_cycle();
+    double error = 0, peak = 0;
+    for (std::size_t i = 0; i < a.count; ++i) {
+      error = std::max(error, std::abs(series(sim)[a.first + i] - series(reference)[b.first + i]));
+      peak = std::max(peak, std::abs(series(reference)[b.first + i]));
+    }
+    return error / peak;
+  };
+  SimulationConfig defaults, looser;
+  defaults.keep_only_last_cycle = looser.keep_only_last_cycle = true;
+  looser.atol = 10 * defaults.rtol * SimulationConfig::nominal_magnitude;
+  const Simulation sim = simulate(default_circuit(), default_circuit().parameters, defaults);
+  const Simulation loose = simulate(default_circuit(), default_circuit().parameters, looser);
+  for (std::size_t k = 0; k < sim.volume_ml.size(); ++k) {
+    EXPECT_LT(worst_error(sim, [k](const Simulation& s) -> const std::vector<double>& { return s.volume_ml[k]; }), 2e-5)
+        << sim.node_names[k];
+    EXPECT_LT(worst_error(sim, [k](const Simulation& s) -> const std::vector<double>& { return s.pressure_mmHg[k]; }), 2e-5)
+        << sim.node_names[k];
+  }
+  auto fA = [](const Simulation& s) -> const std::vector<double>& { return s.fA_exact_dyne; };
+  auto fA_differences = [](const Simulation& s) -> const std::vector<double>& { return s.fA_dyne; };
+  EXPECT_LT(worst_error(sim, fA), 1e-4);
+  EXPECT_LT(worst_error(sim, fA_differences), 1e-4);
+  EXPECT_GT(worst_error(loose, fA_differences), 1e-4);
+}
+
 TEST(ModelSolver, SteadyRunIsPeriodic) {
   SimulationConfig config;
   config.steady = true;

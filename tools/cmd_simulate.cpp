@@ -17,6 +17,7 @@ struct SimulateArgs {
   bool steady = false;
   double dt = 1e-3;
   double rtol = 1e-6;
+  double atol = 0.0;
   std::string out;
   bool force = false;
   bool json = false;
@@ -30,6 +31,7 @@ void run_simulate(const SimulateArgs& args) {
   config.steady = args.steady;
   config.dt = args.dt;
   config.rtol = args.rtol;
+  config.atol = args.atol;
   config.keep_only_last_cycle = true;  // simulation.csv is the last cycle
   const model::Simulation sim = model::simulate(circuit, parameters, config);
   StagedOutput out(args.out, args.force);
@@ -56,6 +58,8 @@ void add_simulate_command(CLI::App& root) {
   args->model.add_to(*cmd);
   cmd->add_option("--dt", args->dt, "Output step in s (rounded so a cycle holds whole steps)");
   cmd->add_option("--rtol", args->rtol, "Solver relative tolerance");
+  cmd->add_option("--atol", args->atol, "Solver absolute tolerance in ml and ml/s (default: 10 x rtol)")
+      ->check(CLI::NonNegativeNumber);
   add_output_folder_options(*cmd, args->out, args->force);
   cmd->add_flag("--json", args->json, "Also print metrics.json to stdout");
   cmd->callback([args] { run_simulate(*args); });

@@ -148,7 +148,9 @@ void write_parameters_toml(const std::filesystem::path& path, const model::Circu
     if (text.find_first_of(".eEn") == std::string::npos) text += ".0";  // a TOML float
     return text;
   };
-  out << "rtol = " << number(config.rtol) << "\ndt_s = " << number(config.dt) << "\n\n[parameters]\n";
+  const double atol = config.atol > 0 ? config.atol : config.rtol * model::SimulationConfig::nominal_magnitude;
+  out << "rtol = " << number(config.rtol) << "\natol = " << number(atol) << "  # ml, ml/s\ndt_s = " << number(config.dt)
+      << "\n\n[parameters]\n";
   for (const auto& p : parameters.items)
     out << p.name << " = " << number(p.value) << "  # " << p.unit << ": " << p.meaning << "\n";
   write_text_file(path, out.str());

@@ -25,7 +25,11 @@ struct SimulationConfig {
   double steady_tolerance = 1e-4;  ///< max relative change of any volume over one cycle
   int max_cycles = 1000;       ///< for steady
   double rtol = 1e-6;          ///< CVODE relative tolerance
-  double atol = 0.0;           ///< absolute (ml, ml/s); 0: equal to rtol
+  double atol = 0.0;           ///< absolute (ml, ml/s); 0: rtol x nominal_magnitude
+  /// The magnitude (ml, ml/s) the default absolute tolerance is relative to,
+  /// as Modelica tools take tolerance x nominal: below the smallest volume of
+  /// the paper's circuit (about 2 ml, the iliac arteries).
+  static constexpr double nominal_magnitude = 10.0;
   double dt = 1e-3;            ///< output step (s); rounded so a cycle holds whole steps
   /// Keep only the last cycle in the series (with two samples before it and the
   /// closing one): all that the commands write or compare, and a parameter
