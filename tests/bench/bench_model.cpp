@@ -1,6 +1,8 @@
 // The closed-loop model's speed: 8 cycles of the paper's circuit (the issue
-// asks for < 5 ms on one core), with every sample kept or only the last
-// cycle, and the whole `bcg simulate` process.
+// asks for < 5 ms on one core) as every command runs them, keeping the last
+// cycle; the same with all 6401 samples of 50 series recorded (2.6 MB of
+// fresh memory a run, whose page faults cost about as much as the
+// integration on a virtual machine); and the whole `bcg simulate` process.
 //   build/bin/bench_model --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <spawn.h>
 #include <sys/wait.h>
@@ -18,7 +20,7 @@ extern char** environ;
 
 namespace {
 
-void BM_Simulate8Cycles(benchmark::State& state) {
+void BM_Simulate8CyclesRecordingEverySample(benchmark::State& state) {
   const auto& circuit = bcg::model::default_circuit();
   bcg::model::SimulationConfig config;
   bcg::model::SolverStats stats;
@@ -32,7 +34,7 @@ void BM_Simulate8Cycles(benchmark::State& state) {
   state.counters["jacobians"] = static_cast<double>(stats.jacobian_evaluations);
   state.counters["restarts"] = static_cast<double>(stats.restarts);
 }
-BENCHMARK(BM_Simulate8Cycles)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Simulate8CyclesRecordingEverySample)->Unit(benchmark::kMillisecond);
 
 // The same 8 cycles as bcg simulate, sweep, compare and a study run them:
 // only the last cycle, which is what they write, is kept.
