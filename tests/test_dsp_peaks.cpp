@@ -100,11 +100,7 @@ TEST(DspPeaks, RobustAmplitudeOfASineIsItsPeakToPeak) {
 // selection robust_amplitude uses: short inputs and long ones (which are not
 // copied), with ties, negative zero, a constant offset that puts every value
 // in one exponent, and an even and an odd count.
-double sorted_median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : v[n / 2 - 1] + 0.5 * (v[n / 2] - v[n / 2 - 1]);
-}
+using bcg::test::sorted_median;
 
 TEST(DspPeaks, RobustAmplitudeEqualsTheMadOfASortedCopy) {
   std::mt19937 rng(7);

@@ -1,4 +1,5 @@
-// What the dsp tests share: reading the scipy fixtures in tests/fixtures/dsp.
+// What the dsp tests share: reading the scipy fixtures in tests/fixtures/dsp,
+// and a median by the definition.
 #pragma once
 
 #include <algorithm>
@@ -34,6 +35,13 @@ inline std::vector<std::vector<double>> read_columns(const std::filesystem::path
       out[c].push_back(std::stod(field));
   }
   return out;
+}
+
+/// numpy.median by a full sort: the mean of the two middle values for an even count.
+inline double sorted_median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : v[n / 2 - 1] + 0.5 * (v[n / 2] - v[n / 2 - 1]);
 }
 
 inline nlohmann::json read_json(const std::filesystem::path& path) {

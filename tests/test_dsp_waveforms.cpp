@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include "bcg/dsp/waveforms.hpp"
+#include "statistics.hpp"
 #include "waveforms_internal.hpp"
 #include "test_dsp_support.hpp"
 
@@ -99,6 +102,43 @@ TEST(DspWaveforms, IntegrationRemovesTheDriftOfAnOffset) {
   for (std::size_t i = 0; i < n; ++i) a[i] = 0.7 + std::cos(w * double(i) * dt);
   const auto v = bcg::dsp::integrate_periodic(a, dt);
   for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(v[i], std::sin(w * double(i) * dt) / w, 1e-4 / w);
+}
+
+// The sample-wise median of the alignment step, one sample after another from
+// the previous sample's median, against a full sort (numpy's median: the mean
+// of the two middle values for an even count): a drifting waveform with
+// noise and ties, jumps far from the guess, columns too short to window, a
+// constant column, and NaN (which takes percentile's own route).
+using bcg::test::sorted_median;
+
+TEST(DspWaveforms, MedianNearThePreviousEqualsTheMedianOfASortedCopy) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (std::size_t n : {5u, 63u, 64u, 65u, 700u, 701u}) {
+    bcg::dsp::detail::MedianNear median_near;
+    double guess = NAN;
+    for (int s = 0; s < 400; ++s) {
+      const double centre = s < 200 ? std::sin(s / 20.0) : s < 300 ? 50.0 * (s % 2) : -3.0;
+      const double spread = s == 350 ? 0.0 : 0.3;  // one constant column
+      std::vector<double> column(n);
+      for (double& v : column) v = centre + std::round(spread * noise(rng) * 256.0) / 256.0;  // ties
+      const double expected = sorted_median(column);
+      const std::vector<double> values = column;
+      const double found = median_near(column, guess);
+      ASSERT_EQ(found, expected) << n << " values, sample " << s;
+      std::vector<double> sorted_in = column, sorted_values = values;
+      std::sort(sorted_in.begin(), sorted_in.end());
+      std::sort(sorted_values.begin(), sorted_values.end());
+      ASSERT_EQ(sorted_in, sorted_values) << "the same values, reordered at most";
+      guess = found;
+    }
+    std::vector<double> with_nan(n, 1.0);
+    with_nan[n / 3] = NAN;
+    std::vector<double> copy = with_nan;
+    const double general = bcg::dsp::detail::percentile_in_place(copy, 50.0);
+    const double found = median_near(with_nan, 1.0);
+    EXPECT_TRUE(found == general || (std::isnan(found) && std::isnan(general))) << n;
+  }
 }
 
 }  // namespace

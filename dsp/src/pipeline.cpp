@@ -166,6 +166,10 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   const std::size_t count = candidates.size();
   const detail::HugePageArray matrix = detail::huge_page_array(count * samples);
   auto row = [&](std::size_t k) { return std::span<double>(matrix.get() + k * samples, samples); };
+  auto remove_mean = [](std::span<double> w) {
+    const double mean = std::accumulate(w.begin(), w.end(), 0.0) / double(w.size());
+    for (double& v : w) v -= mean;
+  };
   if (config.resample.method == ResampleMethod::fourier) {
     // In order of length, so that beats of one length share its chirp.
     std::vector<std::size_t> by_length(count);
@@ -178,6 +182,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
       for (std::size_t j = from; j < to; ++j) {
         const Beat& beat = beats[candidates[by_length[j]]];
         resampler.resample(filtered.subspan(beat.start, beat.end - beat.start), row(by_length[j]));
+        remove_mean(row(by_length[j]));
       }
     });
   } else {
@@ -187,31 +192,38 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
       const double closing = filtered[beat.end];
       const auto w = resample_linear(resample_linear(segment, median_length, &closing), samples, &closing);
       std::copy(w.begin(), w.end(), row(k).begin());
+      remove_mean(row(k));
     }
-  }
-  for (std::size_t k = 0; k < count; ++k) {
-    const auto w = row(k);
-    const double mean = std::accumulate(w.begin(), w.end(), 0.0) / double(w.size());
-    for (double& v : w) v -= mean;
   }
 
   // Step 6: align to the sample-wise median waveform. A few samples at a
   // time, the rows' values are copied column by column, so that each
   // sample's values lie together for the selection.
   constexpr std::size_t block = 16;
+  // Each kept waveform shifted by its lag, shift_circular's
+  // out[n] = w[(n + lag) mod len], is read in place: sample s of row k is
+  // w[s + shift[k]], less the length past the end. Unshifted rows: 0.
+  std::vector<std::size_t> shift(count, 0);
+  auto for_shifted = [&](std::size_t k, std::size_t first, std::size_t last, auto&& each) {  // each(s, value)
+    const double* w = matrix.get() + k * samples;
+    const std::size_t by = shift[k], wrap = std::clamp(samples - by, first, last);
+    for (std::size_t s = first; s < wrap; ++s) each(s, w[s + by]);
+    for (std::size_t s = wrap; s < last; ++s) each(s, w[s + by - samples]);
+  };
   auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
     const std::size_t height = rows.size();
     std::vector<double> out(samples);
     in_two_halves((samples + block - 1) / block, [&](std::size_t first_block, std::size_t end_block) {
       std::vector<double> columns(block * height);
+      // Each sample's median is close to the one before it: the guess.
+      detail::MedianNear median_near;
+      double guess = NAN;
       for (std::size_t s0 = first_block * block; s0 < std::min(samples, end_block * block); s0 += block) {
         const std::size_t width = std::min(block, samples - s0);
-        for (std::size_t r = 0; r < height; ++r) {
-          const double* from = matrix.get() + rows[r] * samples + s0;
-          for (std::size_t s = 0; s < width; ++s) columns[s * height + r] = from[s];
-        }
+        for (std::size_t r = 0; r < height; ++r)
+          for_shifted(rows[r], s0, s0 + width, [&](std::size_t s, double v) { columns[(s - s0) * height + r] = v; });
         for (std::size_t s = 0; s < width; ++s)
-          out[s0 + s] = detail::percentile_in_place(std::span<double>(columns.data() + s * height, height), 50.0);
+          guess = out[s0 + s] = median_near(std::span<double>(columns.data() + s * height, height), guess);
       }
     });
     return out;
@@ -235,37 +247,35 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
     else if (std::abs(double(fit.lag)) > max_lag + 1e-9) beat.status = BeatStatus::large_lag;
     else {
       beat.status = BeatStatus::kept;
-      // shift_circular in place: out[n] = w[(n + lag) mod len].
-      const auto w = row(k);
-      const long len = static_cast<long>(samples);
-      std::rotate(w.begin(), w.begin() + ((fit.lag % len) + len) % len, w.end());
       kept.push_back(k);
     }
   }
   if (kept.empty()) return std::nullopt;
+  const long len = static_cast<long>(samples);
+  for (std::size_t k : kept) shift[k] = static_cast<std::size_t>(((fits[k].lag % len) + len) % len);
 
-  // Step 7: mean, SD and median of the aligned waveforms.
+  // Step 7: mean, SD and median of the aligned waveforms. Each sample's sums
+  // run over the waveforms in order, whichever half of the samples it is in.
   Template t;
   t.dt_s = dt;
   t.count = kept.size();
   t.median_length = median_length;
   t.acc.assign(samples, 0.0);
   t.acc_sd.assign(samples, 0.0);
-  for (std::size_t k : kept) {
-    const auto w = row(k);
-    for (std::size_t s = 0; s < samples; ++s) t.acc[s] += w[s];
-  }
-  for (double& v : t.acc) v /= double(kept.size());
-  if (kept.size() > 1) {
-    for (std::size_t k : kept) {
-      const auto w = row(k);
-      for (std::size_t s = 0; s < samples; ++s) t.acc_sd[s] += std::pow(w[s] - t.acc[s], 2);
-    }
-    for (double& v : t.acc_sd) v = std::sqrt(v / double(kept.size() - 1));
-  }
+  in_two_halves(samples, [&](std::size_t first, std::size_t last) {
+    for (std::size_t k : kept) for_shifted(k, first, last, [&](std::size_t s, double v) { t.acc[s] += v; });
+    for (std::size_t s = first; s < last; ++s) t.acc[s] /= double(kept.size());
+    if (kept.size() < 2) return;
+    for (std::size_t k : kept)
+      for_shifted(k, first, last, [&](std::size_t s, double v) { t.acc_sd[s] += std::pow(v - t.acc[s], 2); });
+    for (std::size_t s = first; s < last; ++s) t.acc_sd[s] = std::sqrt(t.acc_sd[s] / double(kept.size() - 1));
+  });
   t.acc_median = samplewise_median(kept);
   if (config.keep_waveforms)
-    for (std::size_t k : kept) t.waveforms.emplace_back(row(k).begin(), row(k).end());
+    for (std::size_t k : kept) {
+      std::vector<double>& w = t.waveforms.emplace_back(samples);
+      for_shifted(k, 0, samples, [&](std::size_t s, double v) { w[s] = v; });
+    }
   // Step 8: velocity and displacement of one period.
   t.vel = integrate_periodic(t.acc, dt);
   t.disp = integrate_periodic(t.vel, dt);

@@ -123,6 +123,41 @@ double percentile_in_place(std::span<double> x, double q) {
   return interpolate_ranks(x, x.size(), 0, q);
 }
 
+double MedianNear::operator()(std::span<double> x, double guess) {
+  const std::size_t n = x.size();
+  constexpr std::size_t worth_it = 64;
+  if (n < worth_it || !std::isfinite(guess)) return percentile_in_place(x, 50.0);
+  if (!(window_ > 0 && std::isfinite(window_))) {
+    const auto [low, high] = std::minmax_element(x.begin(), x.end());
+    window_ = 4.0 * (*high - *low) / double(n);  // a few values' spacing, were they spread evenly
+    if (!(window_ > 0 && std::isfinite(window_))) return percentile_in_place(x, 50.0);
+  }
+  inside_.resize(n);
+  const std::size_t below = (n - 1) / 2;  // numpy's ranks: below, and below + 1 for an even count
+  const std::size_t needed = n % 2 == 0 ? below + 1 : below;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    const double low = guess - window_, high = guess + window_;
+    std::size_t under = 0, inside = 0, over = 0;
+    double* gathered = inside_.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double v = x[i];
+      // Without branches: which side a value falls is unpredictable.
+      const std::size_t is_under = v < low, is_over = v > high;
+      gathered[inside] = v;  // kept where it lies in the window
+      inside += std::size_t{v >= low} & std::size_t{v <= high};
+      under += is_under;
+      over += is_over;
+    }
+    if (under + inside + over != n) break;  // NaN: no order
+    if (under <= below && needed < under + inside) {
+      if (inside > n / 8) window_ *= 0.5;
+      return interpolate_ranks(std::span<double>(gathered, inside), n, under, 50.0);
+    }
+    window_ *= 4.0;
+  }
+  return percentile_in_place(x, 50.0);
+}
+
 double percentile(std::span<const double> x, double q) {
   if (x.empty()) return NAN;
   double result = 0;
