@@ -149,21 +149,32 @@ std::vector<Section> zpk_to_sos(std::vector<Complex> z, std::vector<Complex> p, 
 // backward pass of sosfiltfilt needs no reversed copy); `state` is updated.
 // The number of sections is a template parameter for the usual orders so
 // that the states stay in registers (the recursion is the cost of a long
-// recording).
+// recording). The states are scipy's; their updates have y = b0 v + z0
+// substituted, z0' = (z1 + (b1 - a1 b0) v) - a1 z0 and z1' = (b2 - a2 b0) v -
+// a2 z0, so that each sample waits on one multiply and one add of the last
+// rather than four operations through y: twice as fast for a pass over a
+// night, and the same values but for rounding.
+struct SectionSteps {
+  double b0, c1, c2, a1, a2;
+};
+SectionSteps steps_of(const Section& c) { return {c[0], c[1] - c[4] * c[0], c[2] - c[5] * c[0], c[4], c[5]}; }
+
 template <std::size_t Sections>
 void filter_fixed(const std::vector<Section>& sos, std::vector<std::array<double, 2>>& state, const double* in,
                   double* out, std::size_t n, std::ptrdiff_t step) {
-  double b0[Sections], b1[Sections], b2[Sections], a1[Sections], a2[Sections], z0[Sections], z1[Sections];
+  double b0[Sections], c1[Sections], c2[Sections], a1[Sections], a2[Sections], z0[Sections], z1[Sections];
   for (std::size_t s = 0; s < Sections; ++s) {
-    b0[s] = sos[s][0], b1[s] = sos[s][1], b2[s] = sos[s][2], a1[s] = sos[s][4], a2[s] = sos[s][5];
+    const SectionSteps k = steps_of(sos[s]);
+    b0[s] = k.b0, c1[s] = k.c1, c2[s] = k.c2, a1[s] = k.a1, a2[s] = k.a2;
     z0[s] = state[s][0], z1[s] = state[s][1];
   }
   for (std::size_t i = 0; i < n; ++i, in += step, out += step) {
     double v = *in;
     for (std::size_t s = 0; s < Sections; ++s) {
       const double y = b0[s] * v + z0[s];
-      z0[s] = b1[s] * v - a1[s] * y + z1[s];
-      z1[s] = b2[s] * v - a2[s] * y;
+      const double next = (z1[s] + c1[s] * v) - a1[s] * z0[s];
+      z1[s] = c2[s] * v - a2[s] * z0[s];
+      z0[s] = next;
       v = y;
     }
     *out = v;
@@ -182,14 +193,17 @@ void filter_run(const std::vector<Section>& sos, std::vector<std::array<double, 
     case 6: return filter_fixed<6>(sos, state, in, out, n, step);
     default: break;
   }
+  std::vector<SectionSteps> steps;
+  for (const Section& c : sos) steps.push_back(steps_of(c));
   for (std::size_t i = 0; i < n; ++i, in += step, out += step) {
     double v = *in;
-    for (std::size_t s = 0; s < sos.size(); ++s) {
-      const Section& c = sos[s];
+    for (std::size_t s = 0; s < steps.size(); ++s) {
+      const SectionSteps& k = steps[s];
       auto& z = state[s];
-      const double y = c[0] * v + z[0];
-      z[0] = c[1] * v - c[4] * y + z[1];
-      z[1] = c[2] * v - c[5] * y;
+      const double y = k.b0 * v + z[0];
+      const double next = (z[1] + k.c1 * v) - k.a1 * z[0];
+      z[1] = k.c2 * v - k.a2 * z[0];
+      z[0] = next;
       v = y;
     }
     *out = v;
