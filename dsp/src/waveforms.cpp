@@ -107,14 +107,18 @@ void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins
   // X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), w_j = e^{-i pi j^2 / N}: a linear
   // convolution, circular without wrap-around for k < bins when the FFT size
   // is at least N + bins - 1. j^2 is reduced modulo 2N first, so that the
-  // angle stays below 2 pi and the chirp keeps full precision.
+  // angle stays below 2 pi and the chirp keeps full precision. Half of it is
+  // computed: (N - j)^2 = j^2 + N^2 (mod 2N), and N^2 is 0 (mod 2N) for an
+  // even N, N for an odd one, so w_{N-j} = w_j or -w_j.
   const std::size_t size = fft_friendly_size(length + bins - 1);
   chirp_.resize(length);
   const auto period = static_cast<std::uint64_t>(2 * length);
-  for (std::size_t j = 0; j < length; ++j) {
+  for (std::size_t j = 0; j <= length / 2; ++j) {
     const std::uint64_t phase = (std::uint64_t{j} * j) % period;
     chirp_[j] = std::polar(1.0, -std::numbers::pi * double(phase) / double(length));
   }
+  const double mirror = length % 2 == 0 ? 1.0 : -1.0;
+  for (std::size_t j = length / 2 + 1; j < length; ++j) chirp_[j] = mirror * chirp_[length - j];
   kernel_spectrum_.assign(size, 0.0);
   for (std::size_t j = 0; j < bins; ++j) kernel_spectrum_[j] = std::conj(chirp_[j]);
   for (std::size_t j = 1; j < length; ++j) kernel_spectrum_[size - j] = std::conj(chirp_[j]);
