@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <new>
 
 #include <fftw3.h>
 
@@ -122,6 +123,45 @@ void complex_transform(std::span<std::complex<double>> data, bool inverse) {
   std::memcpy(plans.spectrum, data.data(), data.size_bytes());
   fftw_execute(plan);
   std::memcpy(static_cast<void*>(data.data()), plans.spectrum, data.size_bytes());
+}
+
+void FftwFree::operator()(void* p) const noexcept {
+  std::lock_guard lock(planner_mutex());
+  fftw_free(p);
+}
+
+FftwArray<std::complex<double>> fftw_complex_array(std::size_t n) {
+  std::lock_guard lock(planner_mutex());
+  // std::complex<double> and fftw_complex share their layout (FFTW manual, 4.1.1).
+  auto* memory = reinterpret_cast<std::complex<double>*>(fftw_alloc_complex(std::max<std::size_t>(n, 1)));
+  if (!memory) throw std::bad_alloc();
+  return FftwArray<std::complex<double>>(memory);
+}
+
+FftwArray<double> fftw_real_array(std::size_t n) {
+  std::lock_guard lock(planner_mutex());
+  double* memory = fftw_alloc_real(std::max<std::size_t>(n, 1));
+  if (!memory) throw std::bad_alloc();
+  return FftwArray<double>(memory);
+}
+
+// The new-array execute functions take arrays of the plan's alignment and
+// placement (in place for the complex plans, out of place for the real
+// ones), which FFTW's allocation gives.
+void complex_transform_aligned(std::complex<double>* data, std::size_t n, bool inverse) {
+  auto* values = reinterpret_cast<fftw_complex*>(data);
+  fftw_execute_dft(plans_for(n).c2c(inverse), values, values);
+}
+
+void real_forward_aligned(const double* x, std::size_t n, std::complex<double>* spectrum) {
+  // An out-of-place real-to-complex plan keeps its input (FFTW's default).
+  fftw_execute_dft_r2c(plans_for(n).r2c(), const_cast<double*>(x), reinterpret_cast<fftw_complex*>(spectrum));
+}
+
+void real_inverse_unscaled_aligned(std::complex<double>* spectrum, std::size_t n, double* out) {
+  spectrum[0].imag(0.0);  // ignored, as real_inverse does
+  if (n % 2 == 0) spectrum[n / 2].imag(0.0);
+  fftw_execute_dft_c2r(plans_for(n).c2r(), reinterpret_cast<fftw_complex*>(spectrum), out);
 }
 
 }  // namespace bcg::dsp::detail

@@ -4,6 +4,7 @@
 
 #include <complex>
 #include <cstddef>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -22,5 +23,26 @@ void real_inverse(std::span<const std::complex<double>> spectrum, std::span<doub
 /// The DFT of `data` in place, unnormalised: sum_j x_j e^{-2 pi i jk/n}, or
 /// with e^{+2 pi i jk/n} when `inverse`.
 void complex_transform(std::span<std::complex<double>> data, bool inverse);
+
+// The same transforms on memory of FFTW's own alignment, run there rather
+// than copied into the plans' buffers and back: for the many beats of a
+// recording, the copies cost as much as the transforms.
+struct FftwFree {
+  void operator()(void* p) const noexcept;
+};
+template <class T>
+using FftwArray = std::unique_ptr<T[], FftwFree>;
+/// n values (not initialised) with FFTW's alignment; throws std::bad_alloc.
+FftwArray<std::complex<double>> fftw_complex_array(std::size_t n);
+FftwArray<double> fftw_real_array(std::size_t n);
+
+/// complex_transform of n values of an fftw_complex_array, in place.
+void complex_transform_aligned(std::complex<double>* data, std::size_t n, bool inverse);
+/// real_forward of n values of an fftw_real_array (kept) into n / 2 + 1 bins
+/// of an fftw_complex_array.
+void real_forward_aligned(const double* x, std::size_t n, std::complex<double>* spectrum);
+/// n x real_inverse: numpy irfft without its 1 / n, from n / 2 + 1 bins of an
+/// fftw_complex_array (overwritten) into n values of an fftw_real_array.
+void real_inverse_unscaled_aligned(std::complex<double>* spectrum, std::size_t n, double* out);
 
 }  // namespace bcg::dsp::detail

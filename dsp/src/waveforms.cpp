@@ -124,20 +124,25 @@ void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins
   for (std::size_t j = 1; j < length; ++j) kernel_spectrum_[size - j] = std::conj(chirp_[j]);
   complex_transform(kernel_spectrum_, false);
   for (auto& v : kernel_spectrum_) v /= double(size);
-  work_.resize(size);
+  if (work_capacity_ < size) {
+    work_ = fftw_complex_array(size);
+    work_capacity_ = size;
+  }
 }
 
 void TwoStepFourierResampler::resample(std::span<const double> x, std::span<double> out) {
   const std::size_t nx = x.size(), m = middle_, n = n_;
   const std::size_t bins = std::min({nx, m, n}) / 2 + 1;
   prepare_chirp(nx, bins);
-  std::fill(work_.begin(), work_.end(), 0.0);
-  for (std::size_t j = 0; j < nx; ++j) work_[j] = x[j] * chirp_[j];
-  complex_transform(work_, false);
-  for (std::size_t k = 0; k < work_.size(); ++k) work_[k] = times(work_[k], kernel_spectrum_[k]);
-  complex_transform(work_, true);
+  const std::size_t size = kernel_spectrum_.size();
+  std::complex<double>* work = work_.get();
+  for (std::size_t j = 0; j < nx; ++j) work[j] = x[j] * chirp_[j];
+  std::fill(work + nx, work + size, 0.0);
+  complex_transform_aligned(work, size, false);
+  for (std::size_t k = 0; k < size; ++k) work[k] = times(work[k], kernel_spectrum_[k]);
+  complex_transform_aligned(work, size, true);
   bins_.resize(bins);
-  for (std::size_t k = 0; k < bins; ++k) bins_[k] = times(work_[k], chirp_[k]);
+  for (std::size_t k = 0; k < bins; ++k) bins_[k] = times(work[k], chirp_[k]);
   // resample_fourier's Nyquist-bin factors of both steps; the first step's
   // output is real, so its DC and (even m) Nyquist bins have no imaginary part.
   auto nyquist_factor = [&bins = bins_](std::size_t from, std::size_t to) {
@@ -161,11 +166,16 @@ LagSearch::LagSearch(std::span<const double> reference, std::size_t waveform_len
   // Zero-padded to at least 2n - 1 so the circular correlation is the linear one.
   size_ = 1;
   while (size_ < 2 * n - 1) size_ *= 2;
-  padded_.assign(size_, 0.0);
-  std::copy(reference.begin(), reference.end(), padded_.begin());
-  reference_spectrum_ = real_forward(padded_);
-  spectrum_.resize(reference_spectrum_.size());
-  correlation_.resize(size_);
+  padded_ = fftw_real_array(size_);
+  correlation_ = fftw_real_array(size_);
+  spectrum_ = fftw_complex_array(size_ / 2 + 1);
+  std::fill(padded_.get(), padded_.get() + size_, 0.0);
+  std::copy(reference.begin(), reference.end(), padded_.get());
+  reference_spectrum_.resize(size_ / 2 + 1);
+  real_forward_aligned(padded_.get(), size_, spectrum_.get());
+  std::copy(spectrum_.get(), spectrum_.get() + size_ / 2 + 1, reference_spectrum_.begin());
+  // Past each waveform the padding stays zero: the transform keeps its input.
+  std::fill(padded_.get(), padded_.get() + size_, 0.0);
 }
 
 LagFit LagSearch::fit(std::span<const double> w) {
@@ -173,20 +183,26 @@ LagFit LagSearch::fit(std::span<const double> w) {
   double ww = 0;
   for (double v : w) ww += v * v;
   if (!(ww > 0) || !(rr_ > 0)) return {};
-  std::fill(padded_.begin(), padded_.end(), 0.0);
-  std::copy(w.begin(), w.end(), padded_.begin());
-  real_forward(padded_, spectrum_);
-  for (std::size_t k = 0; k < spectrum_.size(); ++k) spectrum_[k] = times(spectrum_[k], std::conj(reference_spectrum_[k]));
-  real_inverse(spectrum_, correlation_);  // c[lag mod size] = sum w[n + lag] r[n]
+  if (w.size() > size_) return {};
+  std::copy(w.begin(), w.end(), padded_.get());
+  if (w.size() < written_) std::fill(padded_.get() + w.size(), padded_.get() + written_, 0.0);
+  written_ = w.size();
+  std::complex<double>* spectrum = spectrum_.get();
+  real_forward_aligned(padded_.get(), size_, spectrum);
+  for (std::size_t k = 0; k <= size_ / 2; ++k) spectrum[k] = times(spectrum[k], std::conj(reference_spectrum_[k]));
+  // size_ x c[lag mod size] = size_ x sum w[n + lag] r[n]; size_ is a power of
+  // two, so dividing the best by it is exact and orders the lags the same.
+  const double* correlation = correlation_.get();
+  real_inverse_unscaled_aligned(spectrum, size_, correlation_.get());
   LagFit best{0, -INFINITY};
   const long span_w = static_cast<long>(waveform_length_), span_r = static_cast<long>(reference_length_);
   // Negative lags sit at the end of the circular correlation; in order of lag.
   const long size = static_cast<long>(size_);
   for (long lag = -(span_r - 1); lag <= span_w - 1; ++lag) {
-    const double value = correlation_[static_cast<std::size_t>(lag < 0 ? lag + size : lag)];
+    const double value = correlation[static_cast<std::size_t>(lag < 0 ? lag + size : lag)];
     if (value > best.correlation) best = {lag, value};
   }
-  best.correlation /= std::sqrt(ww * rr_);
+  best.correlation = best.correlation / double(size_) / std::sqrt(ww * rr_);
   return best;
 }
 

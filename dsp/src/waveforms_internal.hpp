@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bcg/dsp/waveforms.hpp"
+#include "fft.hpp"
 
 namespace bcg::dsp::detail {
 
@@ -33,7 +34,9 @@ class TwoStepFourierResampler {
   std::size_t chirp_length_ = 0, chirp_bins_ = 0;
   std::vector<std::complex<double>> chirp_;            ///< e^{-i pi j^2 / len}
   std::vector<std::complex<double>> kernel_spectrum_;  ///< of the conjugate chirp, divided by the FFT size
-  std::vector<std::complex<double>> work_, bins_;
+  std::vector<std::complex<double>> bins_;
+  FftwArray<std::complex<double>> work_;               ///< kernel_spectrum_.size() values, transformed in place
+  std::size_t work_capacity_ = 0;
 };
 
 /// best_lag(w, reference) for many w of one length, with the reference's
@@ -44,10 +47,11 @@ class LagSearch {
   LagFit fit(std::span<const double> w);
 
  private:
-  std::size_t reference_length_, waveform_length_, size_ = 0;
+  std::size_t reference_length_, waveform_length_, size_ = 0, written_ = 0;
   double rr_ = 0;
-  std::vector<std::complex<double>> reference_spectrum_, spectrum_;
-  std::vector<double> padded_, correlation_;
+  std::vector<std::complex<double>> reference_spectrum_;
+  FftwArray<double> padded_, correlation_;   ///< size_ values; padded_ is zero past each waveform
+  FftwArray<std::complex<double>> spectrum_;  ///< size_ / 2 + 1 bins
 };
 
 }  // namespace bcg::dsp::detail
