@@ -1,5 +1,5 @@
 // What the dsp tests share: reading the scipy fixtures in tests/fixtures/dsp,
-// and a median by the definition.
+// and a median by a full sort.
 #pragma once
 
 #include <algorithm>
@@ -37,7 +37,8 @@ inline std::vector<std::vector<double>> read_columns(const std::filesystem::path
   return out;
 }
 
-/// numpy.median by a full sort: the mean of the two middle values for an even count.
+/// The median by a full sort: for an even count the two middle values
+/// interpolated as percentile does (numpy.median's mean of them, up to an ulp).
 inline double sorted_median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();

@@ -53,6 +53,37 @@ TEST(DspWaveforms, TwoStepResamplerEqualsResamplingTwice) {
   }
 }
 
+// The resampler and the lag search keep their buffers from one beat to the
+// next: a shorter beat after a longer one (a larger buffer reused, padding
+// written before) must give what a fresh one gives, bit for bit.
+TEST(DspWaveforms, ReusedResamplerAndLagSearchEqualFreshOnes) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  auto random = [&](std::size_t n) {
+    std::vector<double> x(n);
+    for (double& v : x) v = gauss(rng);
+    return x;
+  };
+  bcg::dsp::detail::TwoStepFourierResampler reused(800, 800);
+  for (std::size_t length : {1400u, 1100u, 801u, 640u, 9u, 1u}) {
+    const auto x = random(length);
+    std::vector<double> got(800), fresh(800);
+    reused.resample(x, got);
+    bcg::dsp::detail::TwoStepFourierResampler(800, 800).resample(x, fresh);
+    EXPECT_EQ(got, fresh) << length;
+  }
+  const auto reference = random(800);
+  bcg::dsp::detail::LagSearch search(reference, 800);
+  for (std::size_t length : {800u, 500u, 799u, 3u, 800u}) {
+    const auto w = random(length);
+    const auto got = search.fit(w);
+    const auto fresh = bcg::dsp::detail::LagSearch(reference, 800).fit(w);
+    EXPECT_EQ(got.lag, fresh.lag) << length;
+    EXPECT_EQ(got.correlation, fresh.correlation) << length;
+  }
+  EXPECT_EQ(search.fit(random(801)).correlation, bcg::dsp::LagFit{}.correlation);  // beyond its range: none
+}
+
 TEST(DspWaveforms, LinearResampleInterpolatesOnTheSameGrid) {
   // Closed form: a straight line stays on the line, the closing sample included.
   std::vector<double> x(10);

@@ -279,9 +279,9 @@ TEST(ModelSolver, TighterToleranceGivesTheSameResult) {
 
 // The default absolute tolerance (rtol x 10 ml or ml/s) must keep the run as
 // accurate as rtol 1e-6 alone makes it: against a run at rtol 1e-10 (atol
-// 1e-12), the last cycle's volumes, flows and BCG agree to a few parts per
-// million of their range, and f_A, the most sensitive, to 1e-4 of its peak.
-// Ten times looser an absolute tolerance misses the f_A bound.
+// 1e-12), the last cycle's volumes and pressures agree to 2e-5 of their
+// peaks, and f_A, the most sensitive, to 1e-4 of its peak. Ten times looser
+// an absolute tolerance misses the f_A bound.
 TEST(ModelSolver, DefaultAbsoluteToleranceKeepsTheLastCycleAccurate) {
   SimulationConfig reference_config;
   reference_config.rtol = 1e-10;
@@ -290,6 +290,7 @@ TEST(ModelSolver, DefaultAbsoluteToleranceKeepsTheLastCycleAccurate) {
   const Simulation reference = simulate(default_circuit(), default_circuit().parameters, reference_config);
   auto worst_error = [&](const Simulation& sim, auto series) {
     const auto a = sim.last_cycle(), b = reference.last_cycle();
+    EXPECT_EQ(a.count, b.count);
     double error = 0, peak = 0;
     for (std::size_t i = 0; i < a.count; ++i) {
       error = std::max(error, std::abs(series(sim)[a.first + i] - series(reference)[b.first + i]));

@@ -148,8 +148,8 @@ void write_parameters_toml(const std::filesystem::path& path, const model::Circu
     if (text.find_first_of(".eEn") == std::string::npos) text += ".0";  // a TOML float
     return text;
   };
-  const double atol = config.atol > 0 ? config.atol : config.rtol * model::SimulationConfig::nominal_magnitude;
-  out << "rtol = " << number(config.rtol) << "\natol = " << number(atol) << "  # ml, ml/s\ndt_s = " << number(config.dt)
+  out << "rtol = " << number(config.rtol) << "\natol = " << number(model::effective_atol(config))
+      << "  # ml, ml/s\ndt_s = " << number(config.dt)
       << "\n\n[parameters]\n";
   for (const auto& p : parameters.items)
     out << p.name << " = " << number(p.value) << "  # " << p.unit << ": " << p.meaning << "\n";

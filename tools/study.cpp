@@ -127,7 +127,8 @@ std::string study_toml(const Study& s) {
         << "\nmax_cycles = " << s.simulation.max_cycles << "\n";
   else
     out << "cycles = " << s.simulation.cycles << "\n";
-  out << "rtol = " << toml_float(s.simulation.rtol) << "\natol = " << toml_float(s.simulation.atol)
+  // The tolerance used, not 0 for "the default": a resumed study repeats its numbers.
+  out << "rtol = " << toml_float(s.simulation.rtol) << "\natol = " << toml_float(model::effective_atol(s.simulation))
       << "\ndt_s = " << toml_float(s.simulation.dt) << "\n\n";
   out << "# The varied parameters, in the design's column order.\n";
   for (std::size_t i = 0; i < s.names.size(); ++i)

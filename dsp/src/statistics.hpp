@@ -12,13 +12,13 @@ double median(std::span<const double> x);
 double percentile(std::span<const double> x, double q);
 /// percentile() reordering x instead of copying it.
 double percentile_in_place(std::span<double> x, double q);
-/// numpy.median of one sample after another of a sequence of similar
-/// samples (one sample of many beats, then the next), found fastest when the
-/// guess, such as the previous median, lies close: only the values within
-/// guess +- a window are ordered. The window adapts from call to call.
+/// The median of one sample after another of a sequence of similar samples
+/// (one sample of many beats, then the next), found fastest when the guess,
+/// such as the previous median, lies close: only the values within guess +- a
+/// window are ordered. The window adapts from call to call.
 class MedianNear {
  public:
-  /// median(x), exactly; reorders x only where the window misses.
+  /// percentile_in_place(x, 50), exactly; reorders x only where the window misses.
   double operator()(std::span<double> x, double guess);
 
  private:

@@ -102,8 +102,7 @@ TwoStepFourierResampler::TwoStepFourierResampler(std::size_t middle, std::size_t
 
 void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins) {
   if (length == chirp_length_ && bins == chirp_bins_) return;
-  chirp_length_ = length;
-  chirp_bins_ = bins;
+  chirp_length_ = chirp_bins_ = 0;  // until the chirp below is complete
   // X_k = w_k sum_j (x_j w_j) conj(w_{k-j}), w_j = e^{-i pi j^2 / N}: a linear
   // convolution, circular without wrap-around for k < bins when the FFT size
   // is at least N + bins - 1. j^2 is reduced modulo 2N first, so that the
@@ -113,7 +112,7 @@ void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins
   const std::size_t size = fft_friendly_size(length + bins - 1);
   chirp_.resize(length);
   const auto period = static_cast<std::uint64_t>(2 * length);
-  for (std::size_t j = 0; j <= length / 2; ++j) {
+  for (std::size_t j = 0; j < length && j <= length / 2; ++j) {
     const std::uint64_t phase = (std::uint64_t{j} * j) % period;
     chirp_[j] = std::polar(1.0, -std::numbers::pi * double(phase) / double(length));
   }
@@ -128,6 +127,8 @@ void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins
     work_ = fftw_complex_array(size);
     work_capacity_ = size;
   }
+  chirp_length_ = length;
+  chirp_bins_ = bins;
 }
 
 void TwoStepFourierResampler::resample(std::span<const double> x, std::span<double> out) {
@@ -183,7 +184,7 @@ LagFit LagSearch::fit(std::span<const double> w) {
   double ww = 0;
   for (double v : w) ww += v * v;
   if (!(ww > 0) || !(rr_ > 0)) return {};
-  if (w.size() > size_) return {};
+  if (w.size() > waveform_length_) return {};  // lags beyond the search's range
   std::copy(w.begin(), w.end(), padded_.get());
   if (w.size() < written_) std::fill(padded_.get() + w.size(), padded_.get() + written_, 0.0);
   written_ = w.size();

@@ -35,7 +35,7 @@ class TwoStepFourierResampler {
   std::vector<std::complex<double>> chirp_;            ///< e^{-i pi j^2 / len}
   std::vector<std::complex<double>> kernel_spectrum_;  ///< of the conjugate chirp, divided by the FFT size
   std::vector<std::complex<double>> bins_;
-  FftwArray<std::complex<double>> work_;               ///< kernel_spectrum_.size() values, transformed in place
+  FftwArray<std::complex<double>> work_;               ///< at least kernel_spectrum_.size() values, transformed in place
   std::size_t work_capacity_ = 0;
 };
 
@@ -44,6 +44,7 @@ class TwoStepFourierResampler {
 class LagSearch {
  public:
   LagSearch(std::span<const double> reference, std::size_t waveform_length);
+  /// best_lag(w, reference) for w of at most waveform_length samples (none beyond).
   LagFit fit(std::span<const double> w);
 
  private:

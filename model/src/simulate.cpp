@@ -165,8 +165,7 @@ class Integrator {
     std::copy(c.initial_state.begin(), c.initial_state.end(), N_VGetArrayPointer(s_.y));
     check(CVodeInit(s_.cvode, rhs, 0.0, s_.y), 0.0);
     CVodeSetErrHandlerFn(s_.cvode, remember_error, &message_);
-    const double atol = config.atol > 0 ? config.atol : config.rtol * SimulationConfig::nominal_magnitude;
-    check(CVodeSStolerances(s_.cvode, config.rtol, atol), 0.0);
+    check(CVodeSStolerances(s_.cvode, config.rtol, effective_atol(config)), 0.0);
     check(CVodeSetUserData(s_.cvode, &problem_), 0.0);
     check(CVodeSetLinearSolver(s_.cvode, s_.solver, s_.matrix), 0.0);
     check(CVodeSetJacFn(s_.cvode, jacobian), 0.0);

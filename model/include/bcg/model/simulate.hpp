@@ -27,8 +27,8 @@ struct SimulationConfig {
   double rtol = 1e-6;          ///< CVODE relative tolerance
   double atol = 0.0;           ///< absolute (ml, ml/s); 0: rtol x nominal_magnitude
   /// The magnitude (ml, ml/s) the default absolute tolerance is relative to,
-  /// as Modelica tools take tolerance x nominal: below the smallest volume of
-  /// the paper's circuit (about 2 ml, the iliac arteries).
+  /// as Modelica tools take tolerance x nominal: the order of the circuit's
+  /// smaller volumes (2 to 50 ml in the arteries) and of its flows.
   static constexpr double nominal_magnitude = 10.0;
   double dt = 1e-3;            ///< output step (s); rounded so a cycle holds whole steps
   /// Keep only the last cycle in the series (with two samples before it and the
@@ -58,6 +58,11 @@ struct SolverStats {
   long steps = 0, rhs_evaluations = 0, jacobian_evaluations = 0, error_test_failures = 0;
   long valve_switches = 0, restarts = 0;
 };
+
+/// The absolute tolerance a run uses: config.atol, or its default.
+inline double effective_atol(const SimulationConfig& config) {
+  return config.atol > 0 ? config.atol : config.rtol * SimulationConfig::nominal_magnitude;
+}
 
 /// Every sample of the run, t = 0 .. cycles x Tc inclusive (or from just before
 /// the last cycle, with keep_only_last_cycle). Series are indexed
