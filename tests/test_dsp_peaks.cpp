@@ -122,6 +122,12 @@ TEST(DspPeaks, RobustAmplitudeEqualsTheMadOfASortedCopy) {
   std::fill(clusters.begin() + 50000, clusters.end(), 3.0);
   std::shuffle(clusters.begin(), clusters.end(), rng);
   EXPECT_EQ(bcg::dsp::robust_amplitude(clusters), 2.0 * std::sqrt(2.0) * 1.4826);
+  // The two middle distances from the median far apart (1 and 100, MAD 50.5):
+  // a long input's MAD needs both, from different parts of the histogram.
+  std::vector<double> spread(100000);
+  for (std::size_t i = 0; i < spread.size(); ++i) spread[i] = (i % 2 ? 1.0 : -1.0) * (i % 4 < 2 ? 1.0 : 100.0);
+  std::shuffle(spread.begin(), spread.end(), rng);
+  EXPECT_EQ(bcg::dsp::robust_amplitude(spread), 2.0 * std::sqrt(2.0) * (1.4826 * 50.5));
 }
 
 }  // namespace

@@ -75,28 +75,40 @@ std::uint64_t order_key(double v) {
 // selection over it. NaN (no order) leaves it to the general route.
 constexpr std::size_t streamed_from = std::size_t{1} << 16;
 
+constexpr std::size_t key_buckets = std::size_t{1} << 16;
+constexpr int key_bucket_shift = 48;
+
+// The histogram of the top 16 bits of the keys; false for NaN.
 template <class Value>
-bool percentile_streamed(std::size_t n, Value value, double q, double& result) {
+bool key_histogram(std::size_t n, Value value, std::vector<std::uint32_t>& counts) {
   // Neighbouring samples of a smooth signal share a bucket, and each
   // increment would wait for the one before: four histograms, one per
   // residue of the index mod 4, added up after.
-  constexpr std::size_t buckets = std::size_t{1} << 16, lanes = 4;
-  std::vector<std::uint32_t> lane_counts(lanes * buckets, 0);
+  constexpr std::size_t lanes = 4;
+  std::vector<std::uint32_t> lane_counts(lanes * key_buckets, 0);
   std::size_t i = 0;
   for (; i + lanes <= n; i += lanes)
     for (std::size_t lane = 0; lane < lanes; ++lane) {
       const double v = value(i + lane);
       if (std::isnan(v)) return false;
-      ++lane_counts[lane * buckets + (order_key(v) >> 48)];
+      ++lane_counts[lane * key_buckets + (order_key(v) >> key_bucket_shift)];
     }
   for (; i < n; ++i) {
     const double v = value(i);
     if (std::isnan(v)) return false;
-    ++lane_counts[order_key(v) >> 48];
+    ++lane_counts[order_key(v) >> key_bucket_shift];
   }
-  std::vector<std::uint32_t> counts(buckets);
-  for (std::size_t b = 0; b < buckets; ++b)
-    counts[b] = lane_counts[b] + lane_counts[buckets + b] + lane_counts[2 * buckets + b] + lane_counts[3 * buckets + b];
+  counts.resize(key_buckets);
+  for (std::size_t b = 0; b < key_buckets; ++b)
+    counts[b] = lane_counts[b] + lane_counts[key_buckets + b] + lane_counts[2 * key_buckets + b] +
+                lane_counts[3 * key_buckets + b];
+  return true;
+}
+
+// The percentile from the histogram: the values of the bucket(s) holding
+// its ranks, gathered and ordered.
+template <class Value>
+double percentile_from_histogram(std::size_t n, Value value, const std::vector<std::uint32_t>& counts, double q) {
   const double position = q / 100.0 * double(n - 1);
   const auto below = static_cast<std::size_t>(std::floor(position));
   const std::size_t last_rank = std::min(n - 1, below + 1);
@@ -109,10 +121,79 @@ bool percentile_streamed(std::size_t n, Value value, double q, double& result) {
   gathered.reserve(seen - offset);
   for (std::size_t i = 0; i < n; ++i) {
     const double v = value(i);
-    const auto bucket = order_key(v) >> 48;
+    const auto bucket = order_key(v) >> key_bucket_shift;
     if (bucket >= first_bucket && bucket <= last_bucket) gathered.push_back(v);
   }
-  result = interpolate_ranks(gathered, n, offset, q);
+  return interpolate_ranks(gathered, n, offset, q);
+}
+
+template <class Value>
+bool percentile_streamed(std::size_t n, Value value, double q, double& result) {
+  std::vector<std::uint32_t> counts;
+  if (!key_histogram(n, value, counts)) return false;
+  result = percentile_from_histogram(n, value, counts, q);
+  return true;
+}
+
+// The value whose key is `key` (order_key's inverse).
+double from_key(std::uint64_t key) {
+  return std::bit_cast<double>(key >> 63 ? key & ~(std::uint64_t{1} << 63) : ~key);
+}
+
+// The median of |x - centre| from x's histogram, with no histogram of its
+// own: each bucket of x bounds the distances of its values (rounding is
+// monotonic, so fl(|x - c|) stays between its edges' distances). The least
+// such bound below which fewer than the median's rank lie, and the least
+// above which enough lie, bracket the ranks; one pass counts the distances
+// under the bracket and gathers those in it. False where an edge is not
+// finite (values near the largest double), for the general route.
+bool median_distance_from_histogram(std::span<const double> x, const std::vector<std::uint32_t>& counts, double centre,
+                                    double& result) {
+  const std::size_t n = x.size();
+  struct Bound { double distance; std::uint32_t count; };
+  struct Range { double near, far; std::uint32_t count; };
+  std::vector<Range> ranges;  // per non-empty bucket: the least and most distance of its values
+  for (std::size_t b = 0; b < key_buckets; ++b) {
+    if (counts[b] == 0) continue;
+    const std::uint64_t first_key = std::uint64_t{b} << key_bucket_shift;
+    const double low = from_key(first_key), high = from_key(first_key | ((std::uint64_t{1} << key_bucket_shift) - 1));
+    if (!std::isfinite(low) || !std::isfinite(high)) return false;
+    const double near = centre < low ? low - centre : centre > high ? centre - high : 0.0;
+    const double far = std::max(high >= centre ? high - centre : 0.0, low <= centre ? centre - low : 0.0);
+    ranges.push_back({near, far, counts[b]});
+  }
+  std::vector<Bound> nearest, farthest;
+  for (const Range& r : ranges) nearest.push_back({r.near, r.count}), farthest.push_back({r.far, r.count});
+  auto by_distance = [](const Bound& a, const Bound& b) { return a.distance < b.distance; };
+  std::sort(nearest.begin(), nearest.end(), by_distance);
+  std::sort(farthest.begin(), farthest.end(), by_distance);
+  const std::size_t below = (n - 1) / 2, last_rank = std::min(n - 1, below + 1);
+  // from: the least nearest-distance with more than `below` values at or within it;
+  // to: the least farthest-distance with more than `last_rank` values surely within it.
+  double from = 0, to = 0;
+  std::size_t seen = 0;
+  for (const Bound& bound : nearest)
+    if ((seen += bound.count) > below) {
+      from = bound.distance;
+      break;
+    }
+  seen = 0;
+  for (const Bound& bound : farthest)
+    if ((seen += bound.count) > last_rank) {
+      to = bound.distance;
+      break;
+    }
+  std::size_t in_reach = 0;  // values of the buckets that can reach into [from, to]
+  for (const Range& r : ranges) in_reach += r.near <= to && r.far >= from ? r.count : 0;
+  std::vector<double> gathered(in_reach);
+  std::size_t under = 0, inside = 0;
+  for (double v : x) {
+    const double d = std::abs(v - centre);
+    under += d < from;
+    if (d >= from && d <= to) gathered[inside++] = d;
+  }
+  gathered.resize(inside);
+  result = interpolate_ranks(gathered, n, under, 50.0);
   return true;
 }
 
@@ -171,11 +252,15 @@ double median(std::span<const double> x) { return percentile(x, 50.0); }
 
 double robust_sd(std::span<const double> x) {
   if (x.size() >= streamed_from) {
-    const double centre = median(x);
-    double mad = 0;
-    if (!std::isnan(centre) &&
-        percentile_streamed(x.size(), [x, centre](std::size_t i) { return std::abs(x[i] - centre); }, 50.0, mad))
-      return 1.4826 * mad;
+    std::vector<std::uint32_t> counts;
+    auto at = [x](std::size_t i) { return x[i]; };
+    if (key_histogram(x.size(), at, counts)) {
+      const double centre = percentile_from_histogram(x.size(), at, counts, 50.0);
+      double mad = 0;
+      if (median_distance_from_histogram(x, counts, centre, mad) ||
+          percentile_streamed(x.size(), [x, centre](std::size_t i) { return std::abs(x[i] - centre); }, 50.0, mad))
+        return 1.4826 * mad;
+    }
   }
   std::vector<double> work(x.begin(), x.end());
   const double centre = percentile_in_place(work, 50.0);
