@@ -4,7 +4,12 @@
 // tests/fixtures/text/make_text_fixtures.py.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <random>
 #include <cstdio>
 #include <fstream>
 
@@ -441,6 +446,76 @@ TEST(Delimited, ALargeFileNamesTheLineOfTheFirstBadRowInEitherHalf) {
     const auto error = read_error(dir / "big.csv", {});
     EXPECT_EQ(error.exit_code(), 1);
     for (const auto& part : c.parts) expect_mentions(error.what(), {part});
+  }
+}
+
+// Samples in the forms files carry, plain and not: each must read as glibc's
+// strtod reads its text (correctly rounded), bit for bit, whether the row is
+// all plain numbers or not, in a small file (one pass) and a large one (two
+// halves).
+TEST(Delimited, EverySampleReadsAsStrtodReadsItsText) {
+  const std::vector<std::string> forms = {
+      "%.17g", "%.8g", "%.3f", "%.10f", "%e", "%.15E", "%.0f", "%g",
+  };
+  const std::vector<std::string> special = {
+      "-0", "0", "5.", ".5", "-.25", "1e22", "1e23", "-1e-22", "9007199254740993", "9007199254740992",
+      "123456789012345678901234", "0.000000000000000000000000012345", "4.9e-324", "1e-400",
+      "1.7976931348623157e308", "00012.5000", "1E5", "2e+3", "3.0e-0", "1234567890123456789",
+      "12345678901234567890", "0.1", "0.30000000000000004",
+  };
+  // Fields only the general rules read: spaces, quotes, a '+', missing values.
+  const std::vector<std::string> general = {" 1.5", "2.5 ", "\"3.25\"", "+4", "", "NaN", "NA"};
+  std::mt19937_64 rng(20261216);
+  std::uniform_real_distribution<double> exponent(-30.0, 30.0);
+  std::uniform_int_distribution<std::size_t> pick(0, 1 << 20);
+  const auto random_field = [&] {
+    const std::size_t kind = pick(rng) % 20;
+    if (kind == 0) return special[pick(rng) % special.size()];
+    if (kind == 1) return general[pick(rng) % general.size()];
+    const double magnitude = std::pow(10.0, exponent(rng)) * (pick(rng) % 2 ? -1.0 : 1.0);
+    char text[64];
+    std::snprintf(text, sizeof text, forms[pick(rng) % forms.size()].c_str(), magnitude);
+    return std::string(text);
+  };
+  const auto expected_of = [](const std::string& field) {
+    std::string text = field;
+    text.erase(std::remove(text.begin(), text.end(), '"'), text.end());
+    while (!text.empty() && text.front() == ' ') text.erase(text.begin());
+    if (text.empty() || text == "NaN" || text == "NA") return std::numeric_limits<double>::quiet_NaN();
+    return std::strtod(text.c_str(), nullptr);
+  };
+  ScratchDir dir;
+  for (const std::size_t rows : {std::size_t(2000), std::size_t(60000)}) {
+    SCOPED_TRACE(rows);
+    std::string text = "t,a,b,c\n";
+    std::vector<std::vector<double>> expected(3);
+    for (std::size_t i = 0; i < rows; ++i) {
+      text += full(double(i) / 1000.0);
+      for (std::size_t c = 0; c < 3; ++c) {
+        const std::string field = random_field();
+        text += "," + field;
+        expected[c].push_back(expected_of(field));
+      }
+      text += i % 3 ? "\n" : "\r\n";
+    }
+    if (rows > 10000) {
+      ASSERT_GT(text.size(), std::size_t(1) << 20);
+    }
+    write_text(dir / "forms.csv", text);
+    const auto rec = acq::read(dir / "forms.csv");
+    ASSERT_EQ(rec.channels.size(), 3u);
+    for (std::size_t c = 0; c < 3; ++c) {
+      ASSERT_EQ(rec.channels[c].samples.size(), rows);
+      for (std::size_t i = 0; i < rows; ++i) {
+        const double got = rec.channels[c].samples[i], want = expected[c][i];
+        if (std::isnan(want)) {
+          ASSERT_TRUE(std::isnan(got)) << "row " << i << " column " << c;
+        } else {
+          ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0)
+              << "row " << i << " column " << c << ": " << got << " for " << want;
+        }
+      }
+    }
   }
 }
 

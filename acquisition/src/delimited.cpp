@@ -195,17 +195,45 @@ struct RowLayout {
   const std::vector<std::string>& names;  // one per column
 };
 
-// Rows parsed into their columns, remembering each row's line.
-template <typename Column>
+// The line of each row, stored only once rows stop being consecutive lines.
+class RowLines {
+ public:
+  void add(std::size_t number) {
+    if (count_ == 0) {
+      first_ = number;
+    } else if (!lines_.empty() || number != first_ + count_) {
+      if (lines_.empty())
+        for (std::size_t i = 0; i < count_; ++i) lines_.push_back(first_ + i);
+      lines_.push_back(number);
+    }
+    ++count_;
+  }
+  // The lines of `part`, counted from `line_offset`, after these.
+  void add(const RowLines& part, std::size_t line_offset) {
+    if (part.consecutive() && consecutive() && (count_ == 0 || line_offset + part.first_ == first_ + count_)) {
+      if (count_ == 0) first_ = line_offset + part.first_;
+      count_ += part.count_;
+      return;
+    }
+    for (std::size_t i = 0; i < part.count_; ++i) add(line_offset + part.line_of_row(i));
+  }
+  bool consecutive() const { return lines_.empty(); }
+  std::size_t line_of_row(std::size_t i) const { return consecutive() ? first_ + i : lines_[i]; }
+
+ private:
+  std::size_t count_ = 0;
+  std::size_t first_ = 0;
+  std::vector<std::size_t> lines_;
+};
+
+// Rows parsed in place into rows first_row, first_row + 1, ... of the
+// columns (sized beforehand for every line), remembering each row's line.
 class RowParser {
  public:
-  explicit RowParser(const RowLayout& layout) : layout_(layout), columns_(layout.names.size()) {}
-
-  void reserve(std::size_t rows) {
-    for (auto& column : columns_) {
-      column.reserve(rows);
-      prepare_fresh_memory(column);
-    }
+  RowParser(const RowLayout& layout, std::vector<std::vector<double>>& columns, std::size_t first_row,
+            std::size_t lines)
+      : layout_(layout), room_(lines) {
+    for (auto& column : columns) columns_.push_back(column.data() + first_row);
   }
 
   // Throws the reader's error, naming line `number`, for a row that does not fit the header.
@@ -220,59 +248,70 @@ class RowParser {
                     delimiter_name(layout_.delimiter) + "-separated)",
                 std::to_string(column_count) + " fields, as in the header row (line " +
                     std::to_string(layout_.header_line) + ")");
+    if (rows_ == room_) throw std::logic_error("more rows than the lines counted");
     for (std::size_t c = 0; c < column_count; ++c)
-      columns_[c].push_back(
-          sample_or_fail(fields_[c], layout_.decimal_comma, layout_.path, number, c + 1, layout_.names[c]));
+      columns_[c][rows_] =
+          sample_or_fail(fields_[c], layout_.decimal_comma, layout_.path, number, c + 1, layout_.names[c]);
     note_line(number);
   }
 
-  // The lines of the rows `part` parsed, counted from `line_offset`, after these rows'.
-  template <typename PartColumn>
-  void add_lines_of(const RowParser<PartColumn>& part, std::size_t line_offset) {
-    for (std::size_t i = 0; i < part.rows(); ++i) note_line(line_offset + part.line_of_row(i));
-  }
-
-  // Column `c` made of two parts, in order; the parts' memory is released.
-  template <typename PartColumn>
-  void join_column(std::size_t c, PartColumn& first, PartColumn& second) {
-    auto& column = columns_[c];
-    column.reserve(first.size() + second.size());
-    prepare_fresh_memory(column);
-    column.insert(column.end(), first.begin(), first.end());
-    column.insert(column.end(), second.begin(), second.end());
-    PartColumn().swap(first);
-    PartColumn().swap(second);
+  // The rows of `lines` that are plain numbers (parse_plain_number) between
+  // delimiters, read straight from the text up to the first that is not;
+  // parse() reads that one, with every rule of the format and its errors.
+  void parse_plain_rows(TextLines& lines) {
+    if (!lines.newline_ends() || layout_.delimiter == whitespace) return;
+    const std::string_view text = lines.rest();
+    const char* const begin = text.data();
+    const char* const end = begin + text.size();
+    const char delimiter = layout_.delimiter;
+    const std::size_t column_count = columns_.size();
+    const std::size_t first_line = lines.number() + 1;
+    const char* p = begin;
+    std::size_t parsed = 0;
+    while (p < end && rows_ < room_) {
+      // A row that turns out not to be plain leaves only values parse() overwrites.
+      const char* q = p;
+      for (std::size_t c = 0; c < column_count && q; ++c) {
+        q = parse_plain_number(q, end, layout_.decimal_comma, columns_[c][rows_]);
+        if (q && (c + 1 < column_count || layout_.trailing_delimiter)) q = q < end && *q == delimiter ? q + 1 : nullptr;
+      }
+      if (!q) break;
+      if (q < end && *q == '\r') ++q;
+      if (q < end && *q++ != '\n') break;
+      note_line(first_line + parsed);
+      ++parsed;
+      p = q;
+    }
+    lines.skip(std::size_t(p - begin), parsed);
   }
 
   std::size_t rows() const { return rows_; }
-  bool consecutive() const { return row_lines_.empty(); }  ///< rows on consecutive lines
-  std::size_t line_of_row(std::size_t i) const { return consecutive() ? first_line_ + i : row_lines_[i]; }
-  std::vector<Column>& columns() { return columns_; }
+  const RowLines& lines() const { return lines_; }
 
  private:
   void note_line(std::size_t number) {
-    if (rows_ == 0) {
-      first_line_ = number;
-    } else if (!row_lines_.empty() || number != first_line_ + rows_) {
-      if (row_lines_.empty())
-        for (std::size_t i = 0; i < rows_; ++i) row_lines_.push_back(first_line_ + i);
-      row_lines_.push_back(number);
-    }
+    lines_.add(number);
     ++rows_;
   }
 
   const RowLayout& layout_;
-  std::vector<Column> columns_;
+  std::vector<double*> columns_;
+  std::size_t room_;  // rows the columns hold from the first one on
   std::vector<std::string_view> fields_;
   std::size_t rows_ = 0;
-  std::size_t first_line_ = 0;
-  std::vector<std::size_t> row_lines_;  // filled only once rows stop being consecutive lines
+  RowLines lines_;
 };
 
 // Runs `beside` on a second thread while `here` runs on this one, then
-// rethrows what `here` threw, else what `beside` threw.
+// rethrows what `here` threw, else what `beside` threw; one after the
+// other on this thread unless `parallel`.
 template <typename Here, typename Beside>
-void run_in_parallel(Here&& here, Beside&& beside) {
+void run_in_parallel(bool parallel, Here&& here, Beside&& beside) {
+  if (!parallel) {
+    here();
+    beside();
+    return;
+  }
   std::exception_ptr failure;
   std::thread worker([&] {
     try {
@@ -291,11 +330,24 @@ void run_in_parallel(Here&& here, Beside&& beside) {
   if (failure) std::rethrow_exception(failure);
 }
 
-template <typename Column>
-void parse_rows(RowParser<Column>& parser, TextLines& lines) {
-  for (std::string_view line; lines.next(line);) {
+// Parses every row of `lines`. A bad row throws, unless `bad_row` is given:
+// then it receives the row and its line, and parsing stops there.
+void parse_rows(RowParser& parser, TextLines& lines,
+                std::optional<std::pair<std::string_view, std::size_t>>* bad_row = nullptr) {
+  for (std::string_view line;;) {
+    parser.parse_plain_rows(lines);
+    if (!lines.next(line)) return;
     if (is_blank(line) || is_comment(line)) continue;
-    parser.parse(line, lines.number());
+    if (!bad_row) {
+      parser.parse(line, lines.number());
+      continue;
+    }
+    try {
+      parser.parse(line, lines.number());
+    } catch (const Error&) {
+      bad_row->emplace(line, lines.number());
+      return;
+    }
   }
 }
 
@@ -321,13 +373,11 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
               "a header row naming the columns, then rows of samples");
 
   std::vector<std::string_view> probe_rows;
-  std::size_t probe_bytes = 0;
   {
     TextLines probe = lines;
     for (std::string_view line; probe_rows.size() < 20 && probe.next(line);) {
       if (is_blank(line) || is_comment(line)) continue;
       probe_rows.push_back(line);
-      probe_bytes += line.size() + 1;
     }
   }
   const char delimiter = sniff_delimiter(header, probe_rows);
@@ -388,65 +438,60 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     fail_data(where(path, header_line), "only a time column '" + names[time_column] + "'",
               "at least one signal column beside it");
 
-  // Parse every row in place into its column; a large file in two halves at
-  // once, each into interim columns in huge pages (cheap fresh memory), then
-  // joined into the channels' vectors, half the columns on each thread.
+  // Every row parsed in place into its column, sized first for every line
+  // still to come; a large file in two halves at once.
   const RowLayout layout{path, delimiter, decimal_comma, trailing_delimiter, header_line, names};
-  const double bytes_per_row = probe_rows.empty() ? 0.0 : double(probe_bytes) / double(probe_rows.size());
-  const auto reserve_for = [&](auto& parser, std::size_t bytes_of_rows) {
-    if (!(bytes_per_row > 0)) return;
-    const std::size_t reserve_rows = std::size_t(double(bytes_of_rows) / bytes_per_row * 1.05) + 16;
-    require_memory(std::uint64_t(reserve_rows) * column_count * sizeof(double), where(path),
-                   "about " + std::to_string(reserve_rows) + " rows of " + std::to_string(column_count) + " columns");
-    parser.reserve(reserve_rows);
+  const bool in_two_halves = bytes.size() - std::min(bytes.size(), lines.offset()) >= parallel_from_bytes &&
+                             std::thread::hardware_concurrency() >= 2;
+  TextLines second_lines = in_two_halves ? lines.split_half() : TextLines(std::string_view());
+  std::size_t first_room = 0, second_room = 0;
+  run_in_parallel(in_two_halves, [&] { first_room = lines.count_remaining() + (headerless ? 1 : 0); },
+                  [&] { second_room = second_lines.count_remaining(); });
+  const std::size_t room = first_room + second_room;
+  require_memory(std::uint64_t(room) * column_count * sizeof(double), where(path),
+                 std::to_string(room) + " rows of " + std::to_string(column_count) + " columns");
+  std::vector<std::vector<double>> columns(column_count);
+  const auto size_columns = [&](std::size_t from) {
+    for (std::size_t c = from; c < column_count; c += 2) {
+      columns[c].reserve(room);
+      prepare_fresh_memory(columns[c]);
+      columns[c].resize(room);
+    }
   };
-  const std::size_t bytes_of_rows = bytes.size() - std::min(bytes.size(), lines.offset());
-  RowParser<std::vector<double>> parsed(layout);
-  if (bytes_of_rows >= parallel_from_bytes && std::thread::hardware_concurrency() >= 2) {
-    using InterimColumn = std::vector<double, HugePageAllocator<double>>;
-    RowParser<InterimColumn> first(layout), second(layout);
-    TextLines second_lines = lines.split_half();
-    reserve_for(first, lines.size() - lines.offset());
-    reserve_for(second, second_lines.size() - second_lines.offset());
-    if (headerless) first.parse(header, header_line);
+  run_in_parallel(in_two_halves, [&] { size_columns(0); }, [&] { size_columns(1); });
+  RowParser first(layout, columns, 0, first_room);
+  RowLines row_lines;
+  if (headerless) first.parse(header, header_line);
+  if (in_two_halves) {
+    RowParser second(layout, columns, first_room, second_room);
     // The second half stops at its first bad row; once the first half is
     // known good, that row is parsed again with its line number in the file.
     std::optional<std::pair<std::string_view, std::size_t>> bad_row;
-    run_in_parallel([&] { parse_rows(first, lines); },
-                    [&] {
-                      for (std::string_view line; second_lines.next(line);) {
-                        if (is_blank(line) || is_comment(line)) continue;
-                        try {
-                          second.parse(line, second_lines.number());
-                        } catch (const Error&) {
-                          bad_row.emplace(line, second_lines.number());
-                          return;
-                        }
-                      }
-                    });
+    run_in_parallel(true, [&] { parse_rows(first, lines); }, [&] { parse_rows(second, second_lines, &bad_row); });
     if (bad_row) {
-      RowParser<std::vector<double>>(layout).parse(bad_row->first, lines.number() + bad_row->second);
+      RowParser(layout, columns, 0, 1).parse(bad_row->first, lines.number() + bad_row->second);
       throw std::logic_error("a row refused in one pass and read in another");
     }
-    parsed.add_lines_of(first, 0);
-    parsed.add_lines_of(second, lines.number());
-    const auto join_columns = [&](std::size_t from) {
-      for (std::size_t c = from; c < column_count; c += 2)
-        parsed.join_column(c, first.columns()[c], second.columns()[c]);
-    };
-    run_in_parallel([&] { join_columns(0); }, [&] { join_columns(1); });
+    // Blank and comment lines leave room after the first half's rows.
+    if (first.rows() < first_room)
+      for (auto& column : columns)
+        std::copy(column.begin() + std::ptrdiff_t(first_room),
+                  column.begin() + std::ptrdiff_t(first_room + second.rows()),
+                  column.begin() + std::ptrdiff_t(first.rows()));
+    row_lines.add(first.lines(), 0);
+    row_lines.add(second.lines(), lines.number());
+    for (auto& column : columns) column.resize(first.rows() + second.rows());
   } else {
-    reserve_for(parsed, bytes_of_rows);
-    if (headerless) parsed.parse(header, header_line);
-    parse_rows(parsed, lines);
+    parse_rows(first, lines);
+    row_lines = first.lines();
+    for (auto& column : columns) column.resize(first.rows());
   }
-  const std::size_t rows = parsed.rows();
+  const std::size_t rows = columns.front().size();
   if (rows == 0)
     fail_data(where(path, header_line), "a header row and no rows of samples",
               "at least one row of samples below the header");
-  const std::size_t first_data_line = parsed.line_of_row(0);
-  const auto line_of_row = [&](std::size_t i) { return parsed.line_of_row(i); };
-  auto& columns = parsed.columns();
+  const std::size_t first_data_line = row_lines.line_of_row(0);
+  const auto line_of_row = [&](std::size_t i) { return row_lines.line_of_row(i); };
 
   Recording recording;
   recording.source = path;
@@ -502,7 +547,7 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
         std::size_t reported = 0;
         if (const auto colon = at.rfind(':'); colon != std::string_view::npos)
           std::from_chars(at.data() + colon + 1, at.data() + at.size(), reported);
-        if (parsed.consecutive() || reported < first_data_line || reported - first_data_line >= rows) throw;
+        if (row_lines.consecutive() || reported < first_data_line || reported - first_data_line >= rows) throw;
         throw Error(e.kind(), where(path, line_of_row(reported - first_data_line)), e.found(), e.expected());
       }
     }

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <set>
@@ -33,6 +34,25 @@ bool TextLines::next(std::string_view& line) {
   offset_ += length + (found ? 1 : 0);
   ++number_;
   return true;
+}
+
+std::size_t TextLines::count_remaining() const {
+  const std::string_view rest = this->rest();
+  const auto* p = reinterpret_cast<const unsigned char*>(rest.data());
+  const std::size_t n = rest.size();
+  const auto end_of_line = static_cast<unsigned char>(end_of_line_);
+  // Counted in byte lanes that cannot overflow within a block, which the
+  // compiler turns into vector compares.
+  constexpr std::size_t lanes = 64, block = 255 * lanes;
+  std::size_t count = 0, i = 0;
+  for (; i + block <= n; i += block) {
+    std::uint8_t lane_counts[lanes] = {};
+    for (std::size_t j = 0; j < block; j += lanes)
+      for (std::size_t k = 0; k < lanes; ++k) lane_counts[k] += p[i + j + k] == end_of_line;
+    for (const auto c : lane_counts) count += c;
+  }
+  for (; i < n; ++i) count += p[i] == end_of_line;
+  return count + (n > 0 && p[n - 1] != end_of_line);
 }
 
 TextLines TextLines::split_half() {
@@ -158,6 +178,66 @@ SampleText parse_sample(std::string_view field, bool decimal_comma, double& valu
   // R's write.csv marks a missing value NA.
   if (s == "NA" || s == "N/A") return SampleText::missing;
   return SampleText::other;
+}
+
+namespace {
+
+// The powers of ten a double holds exactly.
+constexpr double exact_powers_of_ten[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                          1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+bool is_digit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
+
+}  // namespace
+
+const char* parse_plain_number(const char* p, const char* end, bool decimal_comma, double& value) {
+  const char* const start = p;
+  const bool negative = p < end && *p == '-';
+  p += negative;
+  std::uint64_t mantissa = 0;  // the digits, point ignored; exact while significant <= 19
+  int significant = 0;         // digits from the first non-zero one on
+  const auto take_digits = [&] {
+    const char* const first = p;
+    for (; p < end && is_digit(*p); ++p) {
+      mantissa = mantissa * 10 + std::uint64_t(*p - '0');
+      significant += mantissa != 0;
+    }
+    return p - first;
+  };
+  auto digits = take_digits();
+  long exponent = 0;
+  if (p < end && (*p == '.' || (decimal_comma && *p == ','))) {
+    ++p;
+    const auto fraction_digits = take_digits();
+    exponent = -long(fraction_digits);
+    digits += fraction_digits;
+  }
+  if (digits == 0) return nullptr;
+  if (p < end && (*p == 'e' || *p == 'E')) {
+    ++p;
+    const bool negative_exponent = p < end && *p == '-';
+    p += p < end && (*p == '-' || *p == '+');
+    const char* const first = p;
+    long written = 0;
+    for (; p < end && is_digit(*p); ++p)
+      if (written < 100000) written = written * 10 + (*p - '0');  // beyond that from_chars decides
+    if (p == first) return nullptr;
+    exponent += negative_exponent ? -written : written;
+  }
+  // Clinger's fast path: both factors exact, so the one rounding of the
+  // product or quotient is the correctly rounded value.
+  if (significant <= 19 && mantissa <= (std::uint64_t(1) << 53) && exponent >= -22 && exponent <= 22) {
+    const double magnitude = exponent < 0 ? double(mantissa) / exact_powers_of_ten[-exponent]
+                                          : double(mantissa) * exact_powers_of_ten[exponent];
+    value = negative ? -magnitude : magnitude;
+    return p;
+  }
+  if (decimal_comma && std::memchr(start, ',', std::size_t(p - start))) return nullptr;
+  double parsed = 0.0;
+  const auto [stop, ec] = std::from_chars(start, p, parsed);
+  if (ec != std::errc() || stop != p) return nullptr;
+  value = parsed;
+  return p;
 }
 
 void split_at(std::string_view line, char delimiter, std::vector<std::string_view>& fields) {

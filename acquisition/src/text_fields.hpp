@@ -27,6 +27,14 @@ class TextLines {
   /// numbers them from 1 (add this one's last number() for the file's). Empty
   /// when there is no line end to split at.
   TextLines split_half();
+  /// The text from the next line on, for a caller that parses lines itself.
+  std::string_view rest() const { return text_.substr(offset_); }
+  /// Marks the next `bytes` of text, `lines` whole lines ending with '\n', as read.
+  void skip(std::size_t bytes, std::size_t lines) { offset_ += bytes, number_ += lines; }
+  /// How many lines are still to come.
+  std::size_t count_remaining() const;
+  /// True when lines end with '\n' (or '\r\n'), false for old Mac '\r' ends.
+  bool newline_ends() const { return end_of_line_ == '\n'; }
 
  private:
   std::string_view text_;
@@ -61,6 +69,13 @@ enum class SampleText {
 /// leading '+', a decimal comma when `decimal_comma`. `value` is NaN unless a
 /// number.
 SampleText parse_sample(std::string_view field, bool decimal_comma, double& value);
+
+/// The number that starts at `p`, when the text is a plain decimal:
+/// [-]digits[.digits][(e|E)[+|-]digits], with ',' for '.' too when
+/// `decimal_comma`, at least one digit before the exponent. Returns the character after it, or nullptr for
+/// anything else (spaces, quotes, '+', nan, inf, a magnitude beyond a
+/// double's), which parse_sample() then reads. Rounds as from_chars does.
+const char* parse_plain_number(const char* p, const char* end, bool decimal_comma, double& value);
 
 /// Parses one sample and throws the reader's error for anything but a finite
 /// number or a missing value: "file:line: found 'abc' in column 3 ('acc');
