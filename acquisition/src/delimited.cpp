@@ -1,6 +1,7 @@
 // CSV, TSV and other delimited text: a header row naming the columns, then
 // one row per sample; a time column, when there is one, gives the rate.
 #include <algorithm>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -354,7 +355,7 @@ void parse_rows(RowParser& parser, TextLines& lines,
 }  // namespace
 
 Recording read_delimited(const std::filesystem::path& path, const ReadOptions& options) {
-  const FileBytes file = load_file(path);
+  FileBytes file = load_file(path);
   const std::string_view bytes = file.view();
   require_text(bytes, path);
   const double bare_unit = bare_time_unit(options.time_unit);
@@ -486,6 +487,7 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     row_lines = first.lines();
     for (auto& column : columns) column.resize(first.rows());
   }
+  file = FileBytes();  // the text is read: its memory, just touched, now serves the allocations that follow
   const std::size_t rows = columns.front().size();
   if (rows == 0)
     fail_data(where(path, header_line), "a header row and no rows of samples",

@@ -2,6 +2,7 @@
 #include "text_fields.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -188,20 +189,46 @@ constexpr double exact_powers_of_ten[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e
 
 bool is_digit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
 
+// The number the first `count` (1 to 8) digit bytes of `chunk` make (read
+// little-endian, the first digit lowest): shifted to be the last digits of
+// eight, zeros before them, then combined into pairs, and the pairs into the
+// whole in two multiplies.
+std::uint64_t leading_digits_value(std::uint64_t chunk, int count) {
+  std::uint64_t d = (chunk - 0x3030303030303030) << (8 * (8 - count));
+  d = d * 10 + (d >> 8);  // pairs
+  d = (((d & 0x000000FF000000FF) * (100 + (1000000ULL << 32))) +
+       (((d >> 16) & 0x000000FF000000FF) * (1 + (10000ULL << 32)))) >> 32;
+  return d & 0xFFFFFFFF;
+}
+
+constexpr std::uint64_t integer_powers_of_ten[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000};
+
 }  // namespace
 
 const char* parse_plain_number(const char* p, const char* end, bool decimal_comma, double& value) {
   const char* const start = p;
   const bool negative = p < end && *p == '-';
   p += negative;
-  std::uint64_t mantissa = 0;  // the digits, point ignored; exact while significant <= 19
-  int significant = 0;         // digits from the first non-zero one on
+  std::uint64_t mantissa = 0;  // the digits, point ignored; exact while there are at most 19
+  // Appends the digits from p on to the mantissa and returns how many there were.
   const auto take_digits = [&] {
     const char* const first = p;
-    for (; p < end && is_digit(*p); ++p) {
-      mantissa = mantissa * 10 + std::uint64_t(*p - '0');
-      significant += mantissa != 0;
+    if constexpr (std::endian::native == std::endian::little) {
+      // Eight bytes at a time: a byte is flagged when it is below '0' or above
+      // '9'. A carry or borrow only moves up, so flags hold up to the first one.
+      while (end - p >= 8) {
+        std::uint64_t chunk;
+        std::memcpy(&chunk, p, 8);
+        const std::uint64_t flagged =
+            ((chunk + 0x4646464646464646) | (chunk - 0x3030303030303030)) & 0x8080808080808080;
+        const int count = flagged ? std::countr_zero(flagged) / 8 : 8;
+        if (count == 0) return p - first;
+        mantissa = mantissa * integer_powers_of_ten[count] + leading_digits_value(chunk, count);
+        p += count;
+        if (count < 8) return p - first;
+      }
     }
+    for (; p < end && is_digit(*p); ++p) mantissa = mantissa * 10 + std::uint64_t(*p - '0');
     return p - first;
   };
   auto digits = take_digits();
@@ -226,7 +253,7 @@ const char* parse_plain_number(const char* p, const char* end, bool decimal_comm
   }
   // Clinger's fast path: both factors exact, so the one rounding of the
   // product or quotient is the correctly rounded value.
-  if (significant <= 19 && mantissa <= (std::uint64_t(1) << 53) && exponent >= -22 && exponent <= 22) {
+  if (digits <= 19 && mantissa <= (std::uint64_t(1) << 53) && exponent >= -22 && exponent <= 22) {
     const double magnitude = exponent < 0 ? double(mantissa) / exact_powers_of_ten[-exponent]
                                           : double(mantissa) * exact_powers_of_ten[exponent];
     value = negative ? -magnitude : magnitude;
