@@ -1,35 +1,34 @@
 // The bcg program's large allocations (a recording's channels, the pipeline's
-// signals: megabytes each) are mapped on their own, aligned to 2 MiB and
-// advised for transparent huge pages, so that their first touch faults once
-// per 2 MiB instead of once per 4 KiB. On a virtual machine a 4 KiB fault
-// costs about 10 us: before this, faults were half the time of `bcg process`
-// on a 10-minute CSV. Smaller allocations stay with malloc.
+// signals and histograms: from half a megabyte to hundreds) are mapped on
+// their own, aligned to 2 MiB and advised for transparent huge pages, so that
+// their first touch faults once per 2 MiB instead of once per 4 KiB. On a
+// virtual machine a 4 KiB fault costs about 10 us: before this, faults were
+// half the time of `bcg process` on a 10-minute CSV. A released block is kept
+// for the next one of its size (up to a bound), as malloc keeps its heap:
+// memory already touched costs no fault at all. Smaller allocations stay
+// with malloc.
 //
 // Replaces the global operator new and delete of the program only; the
-// libraries leave allocation to whoever links them. Sanitizer builds keep
-// their own allocator, which checks what this one would hide.
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define BCG_SANITIZER_ALLOCATOR 1
-#endif
-#endif
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define BCG_SANITIZER_ALLOCATOR 1
-#endif
+// libraries leave allocation to whoever links them.
+#include "large_blocks.hpp"
 
-#ifndef BCG_SANITIZER_ALLOCATOR
+#if BCG_LARGE_BLOCKS
 #include <sys/mman.h>
 
 #include <atomic>
 #include <cstdint>
 #include <cstdlib>
+#include <mutex>
 #include <new>
+#include <vector>
 
 namespace {
 
 constexpr std::size_t huge_page = std::size_t(2) << 20;
-// From here the rounding to whole huge pages costs at most a third more memory.
-constexpr std::size_t mapped_from = std::size_t(4) << 20;
+// From here a block's own huge pages cost fewer faults than malloc's 4 KiB pages.
+constexpr std::size_t mapped_from = std::size_t(512) << 10;
+// Released blocks kept for reuse, at most this many bytes in all.
+constexpr std::size_t kept_at_most = std::size_t(64) << 20;
 // The block starts this far into its mapping: room for the mapping's size,
 // and 64-byte alignment kept.
 constexpr std::size_t header = 64;
@@ -39,9 +38,47 @@ constexpr std::size_t slots = 512;
 // `header` in a huge page, so it never reads memory it does not own.
 std::atomic<std::uintptr_t> live_blocks[slots];
 
-void* map_block(std::size_t bytes) {
-  if (bytes > SIZE_MAX - 2 * huge_page - header) return nullptr;
-  const std::size_t size = (bytes + header + huge_page - 1) & ~(huge_page - 1);
+// Released mappings, by size, for the next block of the same size.
+struct KeptMappings {
+  std::mutex mutex;
+  std::vector<std::pair<std::size_t, char*>> mappings;  // size, base
+  std::size_t bytes = 0;
+};
+KeptMappings& kept_mappings() {
+  static KeptMappings* kept = new KeptMappings;  // never destroyed: delete may run after static destructors
+  return *kept;
+}
+
+char* take_kept_mapping(std::size_t size) {
+  auto& kept = kept_mappings();
+  std::lock_guard lock(kept.mutex);
+  for (auto it = kept.mappings.rbegin(); it != kept.mappings.rend(); ++it)
+    if (it->first == size) {
+      char* const base = it->second;
+      kept.bytes -= size;
+      kept.mappings.erase(std::next(it).base());
+      return base;
+    }
+  return nullptr;
+}
+
+void keep_or_unmap(char* base, std::size_t size) {
+  auto& kept = kept_mappings();
+  {
+    std::lock_guard lock(kept.mutex);
+    if (kept.bytes + size <= kept_at_most) {
+      try {
+        kept.mappings.emplace_back(size, base);  // malloc'd: its capacity is far below mapped_from
+        kept.bytes += size;
+        return;
+      } catch (...) {
+      }
+    }
+  }
+  ::munmap(base, size);
+}
+
+char* map_new(std::size_t size) {
   void* mapped = ::mmap(nullptr, size + huge_page, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (mapped == MAP_FAILED) return nullptr;
   auto* start = static_cast<char*>(mapped);
@@ -53,13 +90,22 @@ void* map_block(std::size_t bytes) {
 #if defined(MADV_HUGEPAGE)
   (void)::madvise(base, size, MADV_HUGEPAGE);
 #endif
+  return base;
+}
+
+void* map_block(std::size_t bytes) {
+  if (bytes > SIZE_MAX - 2 * huge_page - header) return nullptr;
+  const std::size_t size = (bytes + header + huge_page - 1) & ~(huge_page - 1);
+  char* base = take_kept_mapping(size);
+  if (!base) base = map_new(size);
+  if (!base) return nullptr;
   *reinterpret_cast<std::size_t*>(base) = size;
   const auto block = reinterpret_cast<std::uintptr_t>(base + header);
   for (auto& slot : live_blocks) {
     std::uintptr_t empty = 0;
     if (slot.load(std::memory_order_relaxed) == 0 && slot.compare_exchange_strong(empty, block)) return base + header;
   }
-  ::munmap(base, size);  // every slot taken: malloc serves this one
+  keep_or_unmap(base, size);  // every slot taken: malloc serves this one
   return nullptr;
 }
 
@@ -70,7 +116,7 @@ bool unmap_block(void* pointer) {
     std::uintptr_t expected = block;
     if (slot.load(std::memory_order_relaxed) == block && slot.compare_exchange_strong(expected, 0)) {
       char* const base = static_cast<char*>(pointer) - header;
-      ::munmap(base, *reinterpret_cast<std::size_t*>(base));
+      keep_or_unmap(base, *reinterpret_cast<std::size_t*>(base));
       return true;
     }
   }

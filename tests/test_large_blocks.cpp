@@ -1,0 +1,102 @@
+// The bcg program's operator new (tools/large_blocks.cpp), linked into this
+// test program as into bcg: blocks from 512 KiB on in 2 MiB-aligned mappings,
+// released ones kept for the next block of their size, everything else with
+// malloc; the standard's failure rules either way.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <cstring>
+#include <new>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "large_blocks.hpp"
+
+namespace {
+
+constexpr std::uintptr_t huge_page = std::uintptr_t(2) << 20;
+
+std::uintptr_t offset_in_huge_page(const void* p) { return reinterpret_cast<std::uintptr_t>(p) & (huge_page - 1); }
+
+}  // namespace
+
+TEST(LargeBlocks, ABigBlockStartsItsOwnHugePagesAndIsReusedOnceReleased) {
+  if (!BCG_LARGE_BLOCKS) GTEST_SKIP() << "a sanitizer build: its own allocator serves operator new";
+  std::vector<double> channel(600'000, 1.5);  // a 10-minute channel, 4.8 MB
+  EXPECT_EQ(offset_in_huge_page(channel.data()), 64u);
+  std::vector<double>().swap(channel);
+  // Kept, not unmapped: the next block of its size is the same memory, as it
+  // was left (a fresh mapping reads zero). Bytes, which may be read unset.
+  auto* block = new unsigned char[5'000'000];
+  block[123] = 0xAB;
+  delete[] block;
+  auto* again = new unsigned char[5'000'000];
+  EXPECT_EQ(again, block);
+  EXPECT_EQ(again[123], 0xAB);
+  delete[] again;
+  auto* small = new char[1000];
+  EXPECT_NE(offset_in_huge_page(small), 64u) << "malloc's block, by chance at a big block's offset";
+  delete[] small;
+}
+
+TEST(LargeBlocks, ThreadsAllocatingAndReleasingMixedSizesKeepTheirContents) {
+  // Four threads, each keeping a few live blocks of 16 B to 9 MB filled with
+  // its own pattern, releasing and replacing them at random.
+  const auto worker = [](unsigned seed, bool& intact) {
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> exponent(4, 23);
+    struct Block {
+      unsigned char* data;
+      std::size_t size;
+      unsigned char fill;
+    };
+    std::vector<Block> live;
+    for (int round = 0; round < 400; ++round) {
+      if (live.size() >= 6 || (!live.empty() && rng() % 3 == 0)) {
+        const std::size_t k = rng() % live.size();
+        const Block b = live[k];
+        for (std::size_t i = 0; i < b.size; i += 4096) intact &= b.data[i] == b.fill;
+        intact &= b.data[b.size - 1] == b.fill;
+        delete[] b.data;
+        live.erase(live.begin() + std::ptrdiff_t(k));
+      } else {
+        const std::size_t size = (std::size_t(1) << exponent(rng)) + rng() % 1000;
+        const auto fill = static_cast<unsigned char>(rng());
+        auto* data = new unsigned char[size];
+        std::memset(data, fill, size);
+        live.push_back({data, size, fill});
+      }
+    }
+    for (const Block& b : live) {
+      intact &= b.data[0] == b.fill && b.data[b.size - 1] == b.fill;
+      delete[] b.data;
+    }
+  };
+  bool intact[4] = {true, true, true, true};
+  std::vector<std::thread> threads;
+  for (unsigned t = 0; t < 4; ++t) threads.emplace_back(worker, 1234 + t, std::ref(intact[t]));
+  for (auto& t : threads) t.join();
+  for (bool ok : intact) EXPECT_TRUE(ok);
+}
+
+namespace {
+int handler_calls = 0;
+void count_and_give_up() {
+  ++handler_calls;
+  std::set_new_handler(nullptr);  // the next failure throws
+}
+}  // namespace
+
+TEST(LargeBlocks, AnImpossibleSizeFailsAsTheStandardSays) {
+  // AddressSanitizer's allocator reports such a size as an error instead.
+  if (!BCG_LARGE_BLOCKS) GTEST_SKIP() << "a sanitizer build: its own allocator serves operator new";
+  const std::size_t impossible = std::size_t(1) << 62;
+  EXPECT_EQ(::operator new(impossible, std::nothrow), nullptr);
+  EXPECT_THROW(::operator delete(::operator new(impossible)), std::bad_alloc);
+  handler_calls = 0;
+  std::set_new_handler(count_and_give_up);
+  EXPECT_THROW(::operator delete(::operator new(impossible)), std::bad_alloc);
+  EXPECT_EQ(handler_calls, 1);
+  ::operator delete(nullptr);  // no effect
+}
