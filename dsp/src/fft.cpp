@@ -125,6 +125,18 @@ void complex_transform(std::span<std::complex<double>> data, bool inverse) {
   std::memcpy(static_cast<void*>(data.data()), plans.spectrum, data.size_bytes());
 }
 
+void plan_ahead(std::size_t n, PlanKind kind) {
+  Plans& plans = plans_for(n);
+  switch (kind) {
+    case PlanKind::complex_both_ways:
+      plans.c2c(false);
+      plans.c2c(true);
+      break;
+    case PlanKind::real_forward: plans.r2c(); break;
+    case PlanKind::real_inverse: plans.c2r(); break;
+  }
+}
+
 void FftwFree::operator()(void* p) const noexcept {
   std::lock_guard lock(planner_mutex());
   fftw_free(p);

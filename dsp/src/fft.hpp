@@ -24,6 +24,13 @@ void real_inverse(std::span<const std::complex<double>> spectrum, std::span<doub
 /// with e^{+2 pi i jk/n} when `inverse`.
 void complex_transform(std::span<std::complex<double>> data, bool inverse);
 
+/// The transforms a plan is made for.
+enum class PlanKind { complex_both_ways, real_forward, real_inverse };
+/// Makes the plan(s) of length n now, for this thread's cache: the planner's
+/// first plan of a kind costs a millisecond or two, which a caller can spend
+/// while it waits for something else.
+void plan_ahead(std::size_t n, PlanKind kind);
+
 // The same transforms on memory of FFTW's own alignment, run there rather
 // than copied into the plans' buffers and back: for the many beats of a
 // recording, the copies cost as much as the transforms.

@@ -150,6 +150,11 @@ void in_two_halves(std::size_t count, Work&& work) {
   if (second_error) std::rethrow_exception(second_error);
 }
 
+// The samples of one cycle of the template (step 4).
+std::size_t cycle_samples(const PipelineConfig& config) {
+  return static_cast<std::size_t>(std::round(config.resample.cycle_s * config.resample.output_rate_hz));
+}
+
 // Steps 4-8 on the beats at `candidates`; writes correlation, lag and the
 // correlation-test fate into `beats`. Empty when no waveform survives.
 std::optional<Template> average(std::span<const double> filtered, std::vector<Beat>& beats,
@@ -158,7 +163,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   std::vector<double> lengths;
   for (std::size_t i : candidates) lengths.push_back(double(beats[i].end - beats[i].start));
   const auto median_length = static_cast<std::size_t>(std::max(2.0, std::round(detail::median(lengths))));
-  const auto samples = static_cast<std::size_t>(std::round(config.resample.cycle_s * config.resample.output_rate_hz));
+  const std::size_t samples = cycle_samples(config);
   const double dt = config.resample.cycle_s / double(samples);
 
   // Steps 4 and 5: each beat to the median length, then to the cycle; zero
@@ -515,6 +520,9 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
   } catch (...) {
     filter_error = std::current_exception();
   }
+  // While the reference is still being searched: the plans of the template's
+  // first transforms of each kind, slow to make the first time.
+  if (config.resample.method == ResampleMethod::fourier) detail::plan_template_transforms(cycle_samples(config));
   const std::vector<std::size_t> peaks = reference_search.get();
   if (config.reference.kind == ReferenceKind::peaks)
     for (std::size_t k = 0; k < peaks.size(); ++k)

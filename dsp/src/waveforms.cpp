@@ -159,14 +159,31 @@ void TwoStepFourierResampler::resample(std::span<const double> x, std::span<doub
   for (double& v : out) v *= scale;
 }
 
+namespace {
+
+// Zero-padded to at least 2n - 1 so the circular correlation is the linear one.
+std::size_t lag_search_size(std::size_t n) {
+  std::size_t size = 1;
+  while (size < 2 * n - 1) size *= 2;
+  return size;
+}
+
+}  // namespace
+
+void plan_template_transforms(std::size_t n) {
+  if (n == 0) return;
+  plan_ahead(n, PlanKind::real_inverse);                           // the resampler's last step
+  plan_ahead(fft_friendly_size(2 * n), PlanKind::complex_both_ways);  // a chirp transform, as a beat's
+  plan_ahead(lag_search_size(n), PlanKind::real_forward);
+  plan_ahead(lag_search_size(n), PlanKind::real_inverse);
+}
+
 LagSearch::LagSearch(std::span<const double> reference, std::size_t waveform_length)
     : reference_length_(reference.size()), waveform_length_(waveform_length) {
   const std::size_t n = std::max(waveform_length, reference.size());
   if (n == 0) return;
   for (double v : reference) rr_ += v * v;
-  // Zero-padded to at least 2n - 1 so the circular correlation is the linear one.
-  size_ = 1;
-  while (size_ < 2 * n - 1) size_ *= 2;
+  size_ = lag_search_size(n);
   padded_ = fftw_real_array(size_);
   correlation_ = fftw_real_array(size_);
   spectrum_ = fftw_complex_array(size_ / 2 + 1);

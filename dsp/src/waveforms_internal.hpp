@@ -39,6 +39,11 @@ class TwoStepFourierResampler {
   std::size_t work_capacity_ = 0;
 };
 
+/// Makes, on this thread, the plans that TwoStepFourierResampler(·, n) and
+/// LagSearch(·, n) will need first: of each kind, the planner's first plan is
+/// the slow one, and later ones (other lengths, other threads) are fast.
+void plan_template_transforms(std::size_t n);
+
 /// best_lag(w, reference) for many w of one length, with the reference's
 /// spectrum computed once.
 class LagSearch {
