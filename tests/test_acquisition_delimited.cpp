@@ -436,6 +436,7 @@ TEST(Delimited, ALargeFileNamesTheLineOfTheFirstBadRowInEitherHalf) {
       {csv.with_row(late, "29.000,1"), {line(late), "2 fields"}},
       {csv.with_row(early, "1.234,1,xyz"), {line(early), "'xyz'", "column 3"}},
       {csv.with_row(late, ",1,2"), {line(late), "no time"}},
+      {csv.with_row(late, std::string("29.000,1\0,2", 11)), {line(late), "a NUL byte"}},
       {csv.with_row(late, full((double(late) + 0.5) / 1000.0) + ",1,2"), {line(late), "1 %"}},
       // Bad rows in both halves: the first one in the file is named.
       {csv.with_rows({{early, "1.234,early,1"}, {late, "29.000,late,1"}}), {line(early), "'early'"}},

@@ -134,6 +134,10 @@ double rate_from_times(const std::vector<double>& t, const std::filesystem::path
       fail_data(where(path, first_line + i + 1), found, expected);
     }
   }
+  return rate_of_regular_times(t);
+}
+
+double rate_of_regular_times(const std::vector<double>& t) {
   // The mean step over the whole column is the better estimate once regular.
   return double(t.size() - 1) / (t.back() - t.front());
 }

@@ -357,7 +357,9 @@ void parse_rows(RowParser& parser, TextLines& lines,
 Recording read_delimited(const std::filesystem::path& path, const ReadOptions& options) {
   FileBytes file = load_file(path);
   const std::string_view bytes = file.view();
-  require_text(bytes, path);
+  // The head is checked now, the rest of a large file in the pass that counts its lines.
+  constexpr std::size_t head_checked_first = std::size_t(1) << 16;
+  require_text(bytes.substr(0, head_checked_first), path);
   const double bare_unit = bare_time_unit(options.time_unit);
 
   TextLines lines(bytes);
@@ -445,9 +447,12 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
   const bool in_two_halves = bytes.size() - std::min(bytes.size(), lines.offset()) >= parallel_from_bytes &&
                              std::thread::hardware_concurrency() >= 2;
   TextLines second_lines = in_two_halves ? lines.split_half() : TextLines(std::string_view());
+  if (lines.offset() > head_checked_first) require_text(bytes.substr(0, lines.offset()), path);
   std::size_t first_room = 0, second_room = 0;
-  run_in_parallel(in_two_halves, [&] { first_room = lines.count_remaining() + (headerless ? 1 : 0); },
-                  [&] { second_room = second_lines.count_remaining(); });
+  bool first_nul = false, second_nul = false;
+  run_in_parallel(in_two_halves, [&] { first_room = lines.count_remaining(first_nul) + (headerless ? 1 : 0); },
+                  [&] { second_room = second_lines.count_remaining(second_nul); });
+  if (first_nul || second_nul) require_text(bytes, path);  // names the first NUL's offset and line
   const std::size_t room = first_room + second_room;
   require_memory(std::uint64_t(room) * column_count * sizeof(double), where(path),
                  std::to_string(room) + " rows of " + std::to_string(column_count) + " columns");
@@ -511,7 +516,7 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
         fail_data(where(path, line_of_row(i)),
                   "no time in column " + std::to_string(time_column + 1) + " ('" + time_name + "')",
                   "a time on every row");
-      t[i] *= time_unit;
+      if (time_unit != 1.0) t[i] *= time_unit;
     }
     const double step = median_step(t);
     if (!time_unit_from_header && options.time_unit.empty() && step > 0 && 1.0 / step < 1.0)
@@ -530,7 +535,7 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
       longest = std::max(longest, s);
     }
     if (increasing && !regular && options.resample_irregular) {
-      rate = double(t.size() - 1) / (t.back() - t.front());
+      rate = rate_of_regular_times(t);
       std::vector<std::vector<double>*> signals;
       for (std::size_t c = 0; c < column_count; ++c)
         if (c != time_column) signals.push_back(&columns[c]);
@@ -540,6 +545,8 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
                            " s, median " + format_number("%.6g", step) +
                            " s) interpolated linearly onto a regular grid at the mean rate " +
                            format_number("%.9g", rate) + " Hz";
+    } else if (t.size() >= 2 && increasing && regular) {
+      rate = rate_of_regular_times(t);  // the checks rate_from_times makes have passed just above
     } else {
       try {
         rate = rate_from_times(t, path, first_data_line, step);

@@ -115,6 +115,10 @@ double rate_from_times(const std::vector<double>& times_s, const std::filesystem
 double rate_from_times(const std::vector<double>& times_s, const std::filesystem::path& path,
                        std::size_t first_line, double median_step);
 
+/// The mean rate of at least two increasing times, (n - 1) / (last - first):
+/// what rate_from_times gives once its checks pass.
+double rate_of_regular_times(const std::vector<double>& times_s);
+
 /// The median of the steps between consecutive times (the upper one of an
 /// even count); 0 for fewer than two times.
 double median_step(const std::vector<double>& times);

@@ -37,7 +37,7 @@ bool TextLines::next(std::string_view& line) {
   return true;
 }
 
-std::size_t TextLines::count_remaining() const {
+std::size_t TextLines::count_remaining(bool& nul_found) const {
   const std::string_view rest = this->rest();
   const auto* p = reinterpret_cast<const unsigned char*>(rest.data());
   const std::size_t n = rest.size();
@@ -46,13 +46,19 @@ std::size_t TextLines::count_remaining() const {
   // compiler turns into vector compares.
   constexpr std::size_t lanes = 64, block = 255 * lanes;
   std::size_t count = 0, i = 0;
+  unsigned char nul = 0;
   for (; i + block <= n; i += block) {
     std::uint8_t lane_counts[lanes] = {};
+    std::uint8_t lane_nul[lanes] = {};
     for (std::size_t j = 0; j < block; j += lanes)
-      for (std::size_t k = 0; k < lanes; ++k) lane_counts[k] += p[i + j + k] == end_of_line;
-    for (const auto c : lane_counts) count += c;
+      for (std::size_t k = 0; k < lanes; ++k) {
+        lane_counts[k] += p[i + j + k] == end_of_line;
+        lane_nul[k] |= p[i + j + k] == 0;
+      }
+    for (std::size_t k = 0; k < lanes; ++k) count += lane_counts[k], nul |= lane_nul[k];
   }
-  for (; i < n; ++i) count += p[i] == end_of_line;
+  for (; i < n; ++i) count += p[i] == end_of_line, nul |= p[i] == 0;
+  nul_found = nul != 0;
   return count + (n > 0 && p[n - 1] != end_of_line);
 }
 

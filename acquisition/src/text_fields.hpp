@@ -31,8 +31,9 @@ class TextLines {
   std::string_view rest() const { return text_.substr(offset_); }
   /// Marks the next `bytes` of text, `lines` whole lines ending with '\n', as read.
   void skip(std::size_t bytes, std::size_t lines) { offset_ += bytes, number_ += lines; }
-  /// How many lines are still to come.
-  std::size_t count_remaining() const;
+  /// How many lines are still to come; `nul_found` tells whether they hold
+  /// a NUL byte (the same pass, for require_text's check of a large file).
+  std::size_t count_remaining(bool& nul_found) const;
   /// True when lines end with '\n' (or '\r\n'), false for old Mac '\r' ends.
   bool newline_ends() const { return end_of_line_ == '\n'; }
 
