@@ -13,6 +13,7 @@
 #include "large_blocks.hpp"
 
 #if BCG_LARGE_BLOCKS
+#include <pthread.h>
 #include <sys/mman.h>
 
 #include <atomic>
@@ -45,7 +46,14 @@ struct KeptMappings {
   std::size_t bytes = 0;
 };
 KeptMappings& kept_mappings() {
-  static KeptMappings* kept = new KeptMappings;  // never destroyed: delete may run after static destructors
+  static KeptMappings* kept = [] {
+    auto* created = new KeptMappings;  // never destroyed: delete may run after static destructors
+    // A child forked while another thread holds the lock (the MAT reader's
+    // trial read forks) would wait for it forever: fork takes it first.
+    ::pthread_atfork([] { kept_mappings().mutex.lock(); }, [] { kept_mappings().mutex.unlock(); },
+                     [] { kept_mappings().mutex.unlock(); });
+    return created;
+  }();
   return *kept;
 }
 
