@@ -335,6 +335,40 @@ TEST(Delimited, BadInputNamesTheLineWhatWasFoundAndWhatWasExpected) {
   }
 }
 
+// What the line-counting pass does not change: a NUL past the first 64 KiB
+// is still found before the header's own checks; the room reserved follows
+// the rows the bytes can hold, not the lines, so a wide file of blank lines
+// reads; a decimal-comma number too long for the general rules is refused
+// with or without spaces around it.
+TEST(Delimited, LongHeadsBlankLinesAndLongCommaNumbers) {
+  ScratchDir dir;
+  std::string comments;
+  for (int i = 0; i < 20000; ++i) comments += "# x\n";
+  write_text(dir / "nul.csv", comments + std::string("# \0 bin\n", 9));
+  expect_mentions(read_error(dir / "nul.csv", {}).what(), {"a NUL byte at offset " + std::to_string(comments.size() + 2)});
+  write_text(dir / "nul_header.csv", comments + std::string("t\0,t\0\n0,1\n", 12));
+  expect_mentions(read_error(dir / "nul_header.csv", {}).what(), {"a NUL byte"});
+
+  std::string wide = "t";
+  for (int c = 1; c < 1000; ++c) wide += ",c" + std::to_string(c);
+  wide += "\n0";
+  for (int c = 1; c < 1000; ++c) wide += ",1";
+  wide += "\n0.001";
+  for (int c = 1; c < 1000; ++c) wide += ",2";
+  wide += std::string(4'000'000, '\n');
+  write_text(dir / "wide.csv", wide);
+  const auto rec = acq::read(dir / "wide.csv");
+  ASSERT_EQ(rec.channels.size(), 999u);
+  EXPECT_EQ(rec.channels[998].samples, (std::vector<double>{1, 2}));
+
+  const std::string long_comma = "1,5e" + std::string(70, '0') + "1";
+  for (const std::string& field : {long_comma, " " + long_comma}) {
+    write_text(dir / "comma.csv", "t;a\n0;" + field + "\n1;2\n");
+    const auto error = read_error(dir / "comma.csv");
+    expect_mentions(error.what(), {"comma.csv:2", "with a decimal comma or point"});
+  }
+}
+
 TEST(Delimited, BinaryForcedAsCsvAndBadOptions) {
   ScratchDir dir;
   write_text(dir / "blob.csv", std::string("t,a\n0,1\n\0\x01\x02", 11));

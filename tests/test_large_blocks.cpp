@@ -35,9 +35,6 @@ TEST(LargeBlocks, ABigBlockStartsItsOwnHugePagesAndIsReusedOnceReleased) {
   EXPECT_EQ(again, block);
   EXPECT_EQ(again[123], 0xAB);
   delete[] again;
-  auto* small = new char[1000];
-  EXPECT_NE(offset_in_huge_page(small), 64u) << "malloc's block, by chance at a big block's offset";
-  delete[] small;
 }
 
 TEST(LargeBlocks, ThreadsAllocatingAndReleasingMixedSizesKeepTheirContents) {

@@ -1,7 +1,8 @@
 // The bcg program's large allocations (a recording's channels, the pipeline's
 // signals and histograms: from half a megabyte to hundreds) are mapped on
-// their own, aligned to 2 MiB and advised for transparent huge pages, so that
-// their first touch faults once per 2 MiB instead of once per 4 KiB. On a
+// their own, aligned to 2 MiB and advised for transparent huge pages (but for
+// a last part less than half filled), so that their first touch faults once
+// per 2 MiB instead of once per 4 KiB. On a
 // virtual machine a 4 KiB fault costs about 10 us: before this, faults were
 // half the time of `bcg process` on a 10-minute CSV. A released block is kept
 // for the next one of its size (up to a bound), as malloc keeps its heap:
@@ -26,7 +27,8 @@
 namespace {
 
 constexpr std::size_t huge_page = std::size_t(2) << 20;
-// From here a block's own huge pages cost fewer faults than malloc's 4 KiB pages.
+// From here blocks are mapped on their own and kept for reuse (huge pages from
+// 1 MiB on, where a block fills half of one).
 constexpr std::size_t mapped_from = std::size_t(512) << 10;
 // Released blocks kept for reuse, at most this many bytes in all.
 constexpr std::size_t kept_at_most = std::size_t(64) << 20;
@@ -86,7 +88,8 @@ void keep_or_unmap(char* base, std::size_t size) {
   ::munmap(base, size);
 }
 
-char* map_new(std::size_t size) {
+// A new mapping of `size` bytes, its first `huge` advised for huge pages.
+char* map_new(std::size_t size, std::size_t huge) {
   void* mapped = ::mmap(nullptr, size + huge_page, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (mapped == MAP_FAILED) return nullptr;
   auto* start = static_cast<char*>(mapped);
@@ -96,7 +99,7 @@ char* map_new(std::size_t size) {
   if (huge_page - head) ::munmap(start + head + size, huge_page - head);
   char* const base = start + head;
 #if defined(MADV_HUGEPAGE)
-  (void)::madvise(base, size, MADV_HUGEPAGE);
+  if (huge) (void)::madvise(base, huge, MADV_HUGEPAGE);
 #endif
   return base;
 }
@@ -104,8 +107,13 @@ char* map_new(std::size_t size) {
 void* map_block(std::size_t bytes) {
   if (bytes > SIZE_MAX - 2 * huge_page - header) return nullptr;
   const std::size_t size = (bytes + header + huge_page - 1) & ~(huge_page - 1);
+  // Huge pages for the 2 MiB the block fills, and for its last part if it
+  // fills at least half of it: a block never takes more than twice its size.
+  const std::size_t used = bytes + header;
+  std::size_t huge = used & ~(huge_page - 1);
+  if (used - huge >= huge_page / 2) huge += huge_page;
   char* base = take_kept_mapping(size);
-  if (!base) base = map_new(size);
+  if (!base) base = map_new(size, huge);
   if (!base) return nullptr;
   *reinterpret_cast<std::size_t*>(base) = size;
   const auto block = reinterpret_cast<std::uintptr_t>(base + header);

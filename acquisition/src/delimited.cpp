@@ -331,6 +331,15 @@ void run_in_parallel(bool parallel, Here&& here, Beside&& beside) {
   if (failure) std::rethrow_exception(failure);
 }
 
+// The columns cut to the rows parsed; their memory too when the rows are
+// less than half the room (a double-spaced file), at the cost of a copy.
+void fit_columns(std::vector<std::vector<double>>& columns, std::size_t rows) {
+  for (auto& column : columns) {
+    column.resize(rows);
+    if (rows < column.capacity() / 2) column.shrink_to_fit();
+  }
+}
+
 // Parses every row of `lines`. A bad row throws, unless `bad_row` is given:
 // then it receives the row and its line, and parsing stops there.
 void parse_rows(RowParser& parser, TextLines& lines,
@@ -371,9 +380,11 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
     header_line = lines.number();
     break;
   }
-  if (!header_line)
+  if (!header_line) {
+    require_text(bytes, path);
     fail_data(where(path), "only blank or '#' comment lines",
               "a header row naming the columns, then rows of samples");
+  }
 
   std::vector<std::string_view> probe_rows;
   {
@@ -382,6 +393,8 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
       if (is_blank(line) || is_comment(line)) continue;
       probe_rows.push_back(line);
     }
+    // All that the header's checks read is checked for NUL before them.
+    if (probe.offset() > head_checked_first) require_text(bytes.substr(0, probe.offset()), path);
   }
   const char delimiter = sniff_delimiter(header, probe_rows);
   // European spreadsheets separate with ';' because ',' is their decimal point.
@@ -447,11 +460,17 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
   const bool in_two_halves = bytes.size() - std::min(bytes.size(), lines.offset()) >= parallel_from_bytes &&
                              std::thread::hardware_concurrency() >= 2;
   TextLines second_lines = in_two_halves ? lines.split_half() : TextLines(std::string_view());
-  if (lines.offset() > head_checked_first) require_text(bytes.substr(0, lines.offset()), path);
+  // Room for every line, or for as many rows as the bytes can hold if that is
+  // fewer (a row of n columns takes at least n bytes: its delimiters and line
+  // end), so that a file of blank lines reserves nothing for them.
+  const auto room_in = [&](const TextLines& part, bool& nul_found) {
+    const std::size_t lines_left = part.count_remaining(nul_found);
+    return std::min(lines_left, (part.size() - std::min(part.size(), part.offset()) + 1) / column_count + 1);
+  };
   std::size_t first_room = 0, second_room = 0;
   bool first_nul = false, second_nul = false;
-  run_in_parallel(in_two_halves, [&] { first_room = lines.count_remaining(first_nul) + (headerless ? 1 : 0); },
-                  [&] { second_room = second_lines.count_remaining(second_nul); });
+  run_in_parallel(in_two_halves, [&] { first_room = room_in(lines, first_nul) + (headerless ? 1 : 0); },
+                  [&] { second_room = room_in(second_lines, second_nul); });
   if (first_nul || second_nul) require_text(bytes, path);  // names the first NUL's offset and line
   const std::size_t room = first_room + second_room;
   require_memory(std::uint64_t(room) * column_count * sizeof(double), where(path),
@@ -486,13 +505,15 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
                   column.begin() + std::ptrdiff_t(first.rows()));
     row_lines.add(first.lines(), 0);
     row_lines.add(second.lines(), lines.number());
-    for (auto& column : columns) column.resize(first.rows() + second.rows());
+    fit_columns(columns, first.rows() + second.rows());
   } else {
     parse_rows(first, lines);
     row_lines = first.lines();
-    for (auto& column : columns) column.resize(first.rows());
+    fit_columns(columns, first.rows());
   }
-  file = FileBytes();  // the text is read: its memory, just touched, now serves the allocations that follow
+  // The text is read: released now, its pages go back before the checks and
+  // the caller allocate, which then tend to get them again rather than new ones.
+  file = FileBytes();
   const std::size_t rows = columns.front().size();
   if (rows == 0)
     fail_data(where(path, header_line), "a header row and no rows of samples",

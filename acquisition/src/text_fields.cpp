@@ -146,6 +146,11 @@ std::string header_text(std::string_view field) {
   return is_utf8(out) ? out : latin1_to_utf8(out);
 }
 
+namespace {
+// The longest number with a decimal comma that is read (copied with a point for from_chars).
+constexpr std::size_t longest_comma_number = 64;
+}  // namespace
+
 SampleText parse_sample(std::string_view field, bool decimal_comma, double& value) {
   value = std::numeric_limits<double>::quiet_NaN();
   std::string_view s = trim(field);
@@ -154,7 +159,7 @@ SampleText parse_sample(std::string_view field, bool decimal_comma, double& valu
     s = trim(s.substr(1, s.size() - 2));
   }
   if (s.empty()) return SampleText::missing;
-  char buffer[64];
+  char buffer[longest_comma_number];
   if (decimal_comma && s.find(',') != std::string_view::npos) {
     if (s.size() > sizeof buffer) return SampleText::other;
     std::replace_copy(s.begin(), s.end(), buffer, ',', '.');
@@ -257,6 +262,9 @@ const char* parse_plain_number(const char* p, const char* end, bool decimal_comm
     if (p == first) return nullptr;
     exponent += negative_exponent ? -written : written;
   }
+  // parse_sample refuses a longer number with a decimal comma.
+  if (decimal_comma && std::size_t(p - start) > longest_comma_number && std::memchr(start, ',', std::size_t(p - start)))
+    return nullptr;
   // Clinger's fast path: both factors exact, so the one rounding of the
   // product or quotient is the correctly rounded value.
   if (digits <= 19 && mantissa <= (std::uint64_t(1) << 53) && exponent >= -22 && exponent <= 22) {

@@ -522,7 +522,13 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
   }
   // While the reference is still being searched: the plans of the template's
   // first transforms of each kind, slow to make the first time.
-  if (config.resample.method == ResampleMethod::fourier) detail::plan_template_transforms(cycle_samples(config));
+  // Should it fail, the template's own transforms report it, in their order.
+  if (config.resample.method == ResampleMethod::fourier) {
+    try {
+      detail::plan_template_transforms(cycle_samples(config));
+    } catch (...) {
+    }
+  }
   const std::vector<std::size_t> peaks = reference_search.get();
   if (config.reference.kind == ReferenceKind::peaks)
     for (std::size_t k = 0; k < peaks.size(); ++k)
