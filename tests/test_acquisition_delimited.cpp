@@ -344,9 +344,10 @@ TEST(Delimited, LongHeadsBlankLinesAndLongCommaNumbers) {
   ScratchDir dir;
   std::string comments;
   for (int i = 0; i < 20000; ++i) comments += "# x\n";
-  write_text(dir / "nul.csv", comments + std::string("# \0 bin\n", 9));
+  constexpr char nul_comment[] = "# \0 bin\n", nul_header[] = "t\0,t\0\n0,1\n";
+  write_text(dir / "nul.csv", comments + std::string(nul_comment, sizeof nul_comment - 1));
   expect_mentions(read_error(dir / "nul.csv", {}).what(), {"a NUL byte at offset " + std::to_string(comments.size() + 2)});
-  write_text(dir / "nul_header.csv", comments + std::string("t\0,t\0\n0,1\n", 12));
+  write_text(dir / "nul_header.csv", comments + std::string(nul_header, sizeof nul_header - 1));
   expect_mentions(read_error(dir / "nul_header.csv", {}).what(), {"a NUL byte"});
 
   std::string wide = "t";

@@ -2,12 +2,11 @@
 // signals and histograms: from half a megabyte to hundreds) are mapped on
 // their own, aligned to 2 MiB and advised for transparent huge pages (but for
 // a last part less than half filled), so that their first touch faults once
-// per 2 MiB instead of once per 4 KiB. On a
-// virtual machine a 4 KiB fault costs about 10 us: before this, faults were
-// half the time of `bcg process` on a 10-minute CSV. A released block is kept
-// for the next one of its size (up to a bound), as malloc keeps its heap:
-// memory already touched costs no fault at all. Smaller allocations stay
-// with malloc.
+// per 2 MiB instead of once per 4 KiB. On a virtual machine a 4 KiB fault
+// costs about 10 us: with malloc, faults were a quarter of the time of
+// `bcg process` on a 10-minute CSV. A released block is kept for the next
+// one of its size (up to a bound), as malloc keeps its heap: memory already
+// touched costs no fault at all. Smaller allocations stay with malloc.
 //
 // Replaces the global operator new and delete of the program only; the
 // libraries leave allocation to whoever links them.
