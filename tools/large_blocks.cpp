@@ -1,7 +1,7 @@
 // The bcg program's large allocations (a recording's channels, the pipeline's
 // signals and histograms: from half a megabyte to hundreds) are mapped on
 // their own, aligned to 2 MiB and advised for transparent huge pages (but for
-// a last part less than half filled), so that their first touch faults once
+// a last part under 128 KiB), so that their first touch faults once
 // per 2 MiB instead of once per 4 KiB. On a virtual machine a 4 KiB fault
 // costs about 10 us: with malloc, faults were a quarter of the time of
 // `bcg process` on a 10-minute CSV. A released block is kept for the next
@@ -26,8 +26,7 @@
 namespace {
 
 constexpr std::size_t huge_page = std::size_t(2) << 20;
-// From here blocks are mapped on their own and kept for reuse (huge pages from
-// 1 MiB on, where a block fills half of one).
+// From here blocks are mapped on their own and kept for reuse.
 constexpr std::size_t mapped_from = std::size_t(512) << 10;
 // Released blocks kept for reuse, at most this many bytes in all.
 constexpr std::size_t kept_at_most = std::size_t(64) << 20;
@@ -106,11 +105,13 @@ char* map_new(std::size_t size, std::size_t huge) {
 void* map_block(std::size_t bytes) {
   if (bytes > SIZE_MAX - 2 * huge_page - header) return nullptr;
   const std::size_t size = (bytes + header + huge_page - 1) & ~(huge_page - 1);
-  // Huge pages for the 2 MiB the block fills, and for its last part if it
-  // fills at least half of it: a block never takes more than twice its size.
+  // Huge pages for the 2 MiB the block fills, and for its last part if that
+  // is at least a sixteenth of one: 32 faults of 4 KiB cost more here than
+  // one of 2 MiB (about 11 us against 125 us). A block takes at most its
+  // size and 2 MiB less 128 KiB.
   const std::size_t used = bytes + header;
   std::size_t huge = used & ~(huge_page - 1);
-  if (used - huge >= huge_page / 2) huge += huge_page;
+  if (used - huge >= huge_page / 16) huge += huge_page;
   char* base = take_kept_mapping(size);
   if (!base) base = map_new(size, huge);
   if (!base) return nullptr;
