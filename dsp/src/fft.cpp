@@ -125,16 +125,10 @@ void complex_transform(std::span<std::complex<double>> data, bool inverse) {
   std::memcpy(static_cast<void*>(data.data()), plans.spectrum, data.size_bytes());
 }
 
-void plan_ahead(std::size_t n, PlanKind kind) {
+void plan_ahead(std::size_t n) {
   Plans& plans = plans_for(n);
-  switch (kind) {
-    case PlanKind::complex_both_ways:
-      plans.c2c(false);
-      plans.c2c(true);
-      break;
-    case PlanKind::real_forward: plans.r2c(); break;
-    case PlanKind::real_inverse: plans.c2r(); break;
-  }
+  plans.c2c(false);
+  plans.c2c(true);
 }
 
 void FftwFree::operator()(void* p) const noexcept {
@@ -150,30 +144,11 @@ FftwArray<std::complex<double>> fftw_complex_array(std::size_t n) {
   return FftwArray<std::complex<double>>(memory);
 }
 
-FftwArray<double> fftw_real_array(std::size_t n) {
-  std::lock_guard lock(planner_mutex());
-  double* memory = fftw_alloc_real(std::max<std::size_t>(n, 1));
-  if (!memory) throw std::bad_alloc();
-  return FftwArray<double>(memory);
-}
-
-// The new-array execute functions take arrays of the plan's alignment and
-// placement (in place for the complex plans, out of place for the real
-// ones), which FFTW's allocation gives.
+// The new-array execute function takes arrays of the plan's alignment and
+// placement (in place), which FFTW's allocation gives.
 void complex_transform_aligned(std::complex<double>* data, std::size_t n, bool inverse) {
   auto* values = reinterpret_cast<fftw_complex*>(data);
   fftw_execute_dft(plans_for(n).c2c(inverse), values, values);
-}
-
-void real_forward_aligned(const double* x, std::size_t n, std::complex<double>* spectrum) {
-  // An out-of-place real-to-complex plan keeps its input (FFTW's default).
-  fftw_execute_dft_r2c(plans_for(n).r2c(), const_cast<double*>(x), reinterpret_cast<fftw_complex*>(spectrum));
-}
-
-void real_inverse_unscaled_aligned(std::complex<double>* spectrum, std::size_t n, double* out) {
-  spectrum[0].imag(0.0);  // ignored, as real_inverse does
-  if (n % 2 == 0) spectrum[n / 2].imag(0.0);
-  fftw_execute_dft_c2r(plans_for(n).c2r(), reinterpret_cast<fftw_complex*>(spectrum), out);
 }
 
 }  // namespace bcg::dsp::detail

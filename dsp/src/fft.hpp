@@ -24,12 +24,10 @@ void real_inverse(std::span<const std::complex<double>> spectrum, std::span<doub
 /// with e^{+2 pi i jk/n} when `inverse`.
 void complex_transform(std::span<std::complex<double>> data, bool inverse);
 
-/// The transforms a plan is made for.
-enum class PlanKind { complex_both_ways, real_forward, real_inverse };
-/// Makes the plan(s) of length n now, for this thread's cache: the planner's
-/// first plan of a kind costs a millisecond or two, which a caller can spend
-/// while it waits for something else.
-void plan_ahead(std::size_t n, PlanKind kind);
+/// Makes the complex plans of length n, both ways, now, for this thread's
+/// cache: the planner's first plan costs a few milliseconds, which a caller
+/// can spend while it waits for something else.
+void plan_ahead(std::size_t n);
 
 // The same transforms on memory of FFTW's own alignment, run there rather
 // than copied into the plans' buffers and back: for the many beats of a
@@ -41,15 +39,8 @@ template <class T>
 using FftwArray = std::unique_ptr<T[], FftwFree>;
 /// n values (not initialised) with FFTW's alignment; throws std::bad_alloc.
 FftwArray<std::complex<double>> fftw_complex_array(std::size_t n);
-FftwArray<double> fftw_real_array(std::size_t n);
 
 /// complex_transform of n values of an fftw_complex_array, in place.
 void complex_transform_aligned(std::complex<double>* data, std::size_t n, bool inverse);
-/// real_forward of n values of an fftw_real_array (kept) into n / 2 + 1 bins
-/// of an fftw_complex_array.
-void real_forward_aligned(const double* x, std::size_t n, std::complex<double>* spectrum);
-/// n x real_inverse: numpy irfft without its 1 / n, from n / 2 + 1 bins of an
-/// fftw_complex_array (overwritten) into n values of an fftw_real_array.
-void real_inverse_unscaled_aligned(std::complex<double>* spectrum, std::size_t n, double* out);
 
 }  // namespace bcg::dsp::detail

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <numeric>
 #include <thread>
+#include <tuple>
 
 #include "bcg/dsp.hpp"
 #include "bcg/dsp/waveforms.hpp"
@@ -116,8 +117,9 @@ class KeptThread {
 };
 
 // work(from, to) over [0, count) in two halves, the second on another
-// thread. Each half makes its own resampler or lag search, and each item is
-// computed as it would be alone, so the results do not depend on the split.
+// thread. Each half makes its own resampler or lag search, and each item (a
+// pair of beats there) is computed as it would be alone, so the results do
+// not depend on the split.
 template <class Work>
 void in_two_halves(std::size_t count, Work&& work) {
   constexpr std::size_t worth_a_thread = 32;
@@ -182,12 +184,20 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
     std::stable_sort(by_length.begin(), by_length.end(), [&](std::size_t a, std::size_t b) {
       return beats[candidates[a]].end - beats[candidates[a]].start < beats[candidates[b]].end - beats[candidates[b]].start;
     });
-    in_two_halves(count, [&](std::size_t from, std::size_t to) {
+    // Two beats a transform back, paired in that order whatever the split.
+    auto segment = [&](std::size_t j) {
+      const Beat& beat = beats[candidates[by_length[j]]];
+      return filtered.subspan(beat.start, beat.end - beat.start);
+    };
+    in_two_halves((count + 1) / 2, [&](std::size_t from, std::size_t to) {
       detail::TwoStepFourierResampler resampler(median_length, samples);
-      for (std::size_t j = from; j < to; ++j) {
-        const Beat& beat = beats[candidates[by_length[j]]];
-        resampler.resample(filtered.subspan(beat.start, beat.end - beat.start), row(by_length[j]));
-        remove_mean(row(by_length[j]));
+      for (std::size_t pair = from; pair < to; ++pair) {
+        const std::size_t j = 2 * pair;
+        if (j + 1 < count)
+          resampler.resample_pair(segment(j), row(by_length[j]), segment(j + 1), row(by_length[j + 1]));
+        else
+          resampler.resample(segment(j), row(by_length[j]));
+        for (std::size_t i = j; i < std::min(j + 2, count); ++i) remove_mean(row(by_length[i]));
       }
     });
   } else {
@@ -238,9 +248,15 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   const auto reference = samplewise_median(all);
   const double max_lag = config.align.max_lag_s / dt;
   std::vector<LagFit> fits(count);
-  in_two_halves(count, [&](std::size_t from, std::size_t to) {
+  in_two_halves((count + 1) / 2, [&](std::size_t from, std::size_t to) {
     detail::LagSearch lag_search(reference, samples);
-    for (std::size_t k = from; k < to; ++k) fits[k] = lag_search.fit(row(k));
+    for (std::size_t pair = from; pair < to; ++pair) {
+      const std::size_t k = 2 * pair;
+      if (k + 1 < count)
+        std::tie(fits[k], fits[k + 1]) = lag_search.fit_pair(row(k), row(k + 1));
+      else
+        fits[k] = lag_search.fit(row(k));
+    }
   });
   std::vector<std::size_t> kept;
   for (std::size_t k = 0; k < count; ++k) {

@@ -131,10 +131,10 @@ void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins
   chirp_bins_ = bins;
 }
 
-void TwoStepFourierResampler::resample(std::span<const double> x, std::span<double> out) {
+void TwoStepFourierResampler::spectrum_of(std::span<const double> x, std::vector<std::complex<double>>& bins) {
   const std::size_t nx = x.size(), m = middle_, n = n_;
-  const std::size_t bins = std::min({nx, m, n}) / 2 + 1;
-  prepare_chirp(nx, bins);
+  const std::size_t count = std::min({nx, m, n}) / 2 + 1;
+  prepare_chirp(nx, count);
   const std::size_t size = kernel_spectrum_.size();
   std::complex<double>* work = work_.get();
   for (std::size_t j = 0; j < nx; ++j) work[j] = x[j] * chirp_[j];
@@ -142,21 +142,64 @@ void TwoStepFourierResampler::resample(std::span<const double> x, std::span<doub
   complex_transform_aligned(work, size, false);
   for (std::size_t k = 0; k < size; ++k) work[k] = times(work[k], kernel_spectrum_[k]);
   complex_transform_aligned(work, size, true);
-  bins_.resize(bins);
-  for (std::size_t k = 0; k < bins; ++k) bins_[k] = times(work[k], chirp_[k]);
+  bins.resize(count);
+  for (std::size_t k = 0; k < count; ++k) bins[k] = times(work[k], chirp_[k]);
   // resample_fourier's Nyquist-bin factors of both steps; the first step's
   // output is real, so its DC and (even m) Nyquist bins have no imaginary part.
-  auto nyquist_factor = [&bins = bins_](std::size_t from, std::size_t to) {
+  auto nyquist_factor = [&bins](std::size_t from, std::size_t to) {
     const std::size_t common = std::min(from, to);
     if (from != to && common % 2 == 0 && common / 2 < bins.size()) bins[common / 2] *= to < from ? 2.0 : 0.5;
   };
   nyquist_factor(nx, m);
-  bins_[0].imag(0.0);
-  if (m % 2 == 0 && m / 2 < bins) bins_[m / 2].imag(0.0);
+  bins[0].imag(0.0);
+  if (m % 2 == 0 && m / 2 < count) bins[m / 2].imag(0.0);
   nyquist_factor(m, n);
-  real_inverse(bins_, out);
-  const double scale = double(n) / double(nx);
-  for (double& v : out) v *= scale;
+}
+
+void TwoStepFourierResampler::transform_back(const std::vector<std::complex<double>>& first, double first_scale,
+                                             std::span<double> out1,
+                                             const std::vector<std::complex<double>>* second,
+                                             double second_scale, std::span<double> out2) {
+  // numpy irfft of each: the inverse DFT of the Hermitian spectrum the bins
+  // stand for (the imaginary parts of the DC and Nyquist bins ignored). The
+  // second spectrum, times i, is added to the first: the real part of the
+  // inverse is then the first signal, the imaginary part the second.
+  const std::size_t n = n_;
+  if (!samples_) samples_ = fftw_complex_array(n);
+  std::complex<double>* z = samples_.get();
+  std::fill(z, z + n, 0.0);
+  const std::complex<double> i(0.0, 1.0);
+  auto add = [&](const std::vector<std::complex<double>>& bins, std::complex<double> factor) {
+    z[0] += factor * bins[0].real();
+    for (std::size_t k = 1; k < bins.size(); ++k) {
+      if (2 * k == n) {
+        z[k] += factor * bins[k].real();
+      } else {
+        z[k] += times(factor, bins[k]);
+        z[n - k] += times(factor, std::conj(bins[k]));
+      }
+    }
+  };
+  add(first, 1.0);
+  if (second) add(*second, i);
+  complex_transform_aligned(z, n, true);
+  const double first_factor = first_scale / double(n), second_factor = second_scale / double(n);
+  for (std::size_t t = 0; t < n; ++t) out1[t] = z[t].real() * first_factor;
+  if (second)
+    for (std::size_t t = 0; t < n; ++t) out2[t] = z[t].imag() * second_factor;
+}
+
+void TwoStepFourierResampler::resample(std::span<const double> x, std::span<double> out) {
+  spectrum_of(x, first_bins_);
+  transform_back(first_bins_, double(n_) / double(x.size()), out, nullptr, 0.0, {});
+}
+
+void TwoStepFourierResampler::resample_pair(std::span<const double> x1, std::span<double> out1,
+                                            std::span<const double> x2, std::span<double> out2) {
+  spectrum_of(x1, first_bins_);
+  spectrum_of(x2, second_bins_);
+  transform_back(first_bins_, double(n_) / double(x1.size()), out1, &second_bins_, double(n_) / double(x2.size()),
+                 out2);
 }
 
 namespace {
@@ -172,10 +215,9 @@ std::size_t lag_search_size(std::size_t n) {
 
 void plan_template_transforms(std::size_t n) {
   if (n == 0) return;
-  plan_ahead(n, PlanKind::real_inverse);                           // the resampler's last step
-  plan_ahead(fft_friendly_size(2 * n), PlanKind::complex_both_ways);  // a chirp transform, as a beat's
-  plan_ahead(lag_search_size(n), PlanKind::real_forward);
-  plan_ahead(lag_search_size(n), PlanKind::real_inverse);
+  plan_ahead(n);                         // the resampler's last step
+  plan_ahead(fft_friendly_size(2 * n));  // a chirp transform, as a beat's
+  plan_ahead(lag_search_size(n));
 }
 
 LagSearch::LagSearch(std::span<const double> reference, std::size_t waveform_length)
@@ -184,44 +226,56 @@ LagSearch::LagSearch(std::span<const double> reference, std::size_t waveform_len
   if (n == 0) return;
   for (double v : reference) rr_ += v * v;
   size_ = lag_search_size(n);
-  padded_ = fftw_real_array(size_);
-  correlation_ = fftw_real_array(size_);
-  spectrum_ = fftw_complex_array(size_ / 2 + 1);
-  std::fill(padded_.get(), padded_.get() + size_, 0.0);
-  std::copy(reference.begin(), reference.end(), padded_.get());
-  reference_spectrum_.resize(size_ / 2 + 1);
-  real_forward_aligned(padded_.get(), size_, spectrum_.get());
-  std::copy(spectrum_.get(), spectrum_.get() + size_ / 2 + 1, reference_spectrum_.begin());
-  // Past each waveform the padding stays zero: the transform keeps its input.
-  std::fill(padded_.get(), padded_.get() + size_, 0.0);
+  work_ = fftw_complex_array(size_);
+  std::complex<double>* z = work_.get();
+  std::fill(z, z + size_, 0.0);
+  std::copy(reference.begin(), reference.end(), z);
+  complex_transform_aligned(z, size_, false);
+  reference_conjugate_.resize(size_);
+  for (std::size_t k = 0; k < size_; ++k) reference_conjugate_[k] = std::conj(z[k]);
 }
 
-LagFit LagSearch::fit(std::span<const double> w) {
-  if (size_ == 0) return {};
-  double ww = 0;
-  for (double v : w) ww += v * v;
-  if (!(ww > 0) || !(rr_ > 0)) return {};
-  if (w.size() > waveform_length_) return {};  // lags beyond the search's range
-  std::copy(w.begin(), w.end(), padded_.get());
-  if (w.size() < written_) std::fill(padded_.get() + w.size(), padded_.get() + written_, 0.0);
-  written_ = w.size();
-  std::complex<double>* spectrum = spectrum_.get();
-  real_forward_aligned(padded_.get(), size_, spectrum);
-  for (std::size_t k = 0; k <= size_ / 2; ++k) spectrum[k] = times(spectrum[k], std::conj(reference_spectrum_[k]));
+LagFit LagSearch::best_in(bool imaginary, double ww) const {
   // size_ x c[lag mod size] = size_ x sum w[n + lag] r[n]; size_ is a power of
   // two, so dividing the best by it is exact and orders the lags the same.
-  const double* correlation = correlation_.get();
-  real_inverse_unscaled_aligned(spectrum, size_, correlation_.get());
+  const std::complex<double>* z = work_.get();
   LagFit best{0, -INFINITY};
   const long span_w = static_cast<long>(waveform_length_), span_r = static_cast<long>(reference_length_);
   // Negative lags sit at the end of the circular correlation; in order of lag.
   const long size = static_cast<long>(size_);
   for (long lag = -(span_r - 1); lag <= span_w - 1; ++lag) {
-    const double value = correlation[static_cast<std::size_t>(lag < 0 ? lag + size : lag)];
+    const std::complex<double>& c = z[static_cast<std::size_t>(lag < 0 ? lag + size : lag)];
+    const double value = imaginary ? c.imag() : c.real();
     if (value > best.correlation) best = {lag, value};
   }
   best.correlation = best.correlation / double(size_) / std::sqrt(ww * rr_);
   return best;
 }
+
+std::pair<LagFit, LagFit> LagSearch::fit_pair(std::span<const double> w1, std::span<const double> w2) {
+  if (size_ == 0) return {};
+  auto energy = [this](std::span<const double> w) {
+    if (w.size() > waveform_length_) return 0.0;  // lags beyond the search's range: none
+    double ww = 0;
+    for (double v : w) ww += v * v;
+    return rr_ > 0 ? ww : 0.0;
+  };
+  const double ww1 = energy(w1), ww2 = energy(w2);
+  if (!(ww1 > 0) && !(ww2 > 0)) return {};
+  // One transform of w1 + i w2 and one back: the correlation of w1 with the
+  // reference is the real part, that of w2 the imaginary part.
+  std::complex<double>* z = work_.get();
+  std::fill(z, z + size_, 0.0);
+  if (ww1 > 0)
+    for (std::size_t j = 0; j < w1.size(); ++j) z[j].real(w1[j]);
+  if (ww2 > 0)
+    for (std::size_t j = 0; j < w2.size(); ++j) z[j].imag(w2[j]);
+  complex_transform_aligned(z, size_, false);
+  for (std::size_t k = 0; k < size_; ++k) z[k] = times(z[k], reference_conjugate_[k]);
+  complex_transform_aligned(z, size_, true);
+  return {ww1 > 0 ? best_in(false, ww1) : LagFit{}, ww2 > 0 ? best_in(true, ww2) : LagFit{}};
+}
+
+LagFit LagSearch::fit(std::span<const double> w) { return fit_pair(w, {}).first; }
 
 }  // namespace bcg::dsp::detail
