@@ -498,6 +498,11 @@ TEST(Delimited, EverySampleReadsAsStrtodReadsItsText) {
       "123456789012345678901234", "0.000000000000000000000000012345", "4.9e-324", "1e-400",
       "1.7976931348623157e308", "00012.5000", "1E5", "2e+3", "3.0e-0", "1234567890123456789",
       "12345678901234567890", "0.1", "0.30000000000000004",
+      // Around the 16-character fields read in one register: 15 and 16
+      // digits, with and without a point; 2^53 and past it; 17 characters.
+      "1234567890123456", "123456789012345.6", ".123456789012345", "-9.99999999999999", "0000000000000000",
+      "1234567.890123456", "-.0", "9007199254740991.", "900719925474099.3", "1.", "-0.000000000000001",
+      "986.5452293525111", "-9482.463022877763",  // 16 digits and a point: double(digits) / 1e13 rounds twice
   };
   // Fields only the general rules read: spaces, quotes, a '+', missing values.
   const std::vector<std::string> general = {" 1.5", "2.5 ", "\"3.25\"", "+4", "", "NaN", "NA"};

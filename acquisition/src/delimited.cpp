@@ -1,9 +1,10 @@
 // CSV, TSV and other delimited text: a header row naming the columns, then
 // one row per sample; a time column, when there is one, gives the rate.
 #include <algorithm>
-
+#include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -12,6 +13,10 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "readers.hpp"
 #include "text_fields.hpp"
@@ -182,6 +187,82 @@ double bare_time_unit(const std::string& time_unit) {
   return unit;
 }
 
+#if defined(__SSE2__)
+// lanes_from[k]: the lanes k to 15 of a 16-byte register set, the others clear.
+struct LaneMasks {
+  alignas(16) unsigned char masks[17][16];
+  constexpr LaneMasks() : masks() {
+    for (int k = 0; k <= 16; ++k)
+      for (int lane = 0; lane < 16; ++lane) masks[k][lane] = lane >= k ? 0xFF : 0;
+  }
+};
+constexpr LaneMasks lane_masks;
+__m128i lanes_from(std::ptrdiff_t k) { return _mm_load_si128(reinterpret_cast<const __m128i*>(lane_masks.masks[k])); }
+
+// A field [first, last) of at most 16 digits and one point after its sign,
+// read in one 16-byte register: no scan of its bytes and no branch on its
+// digits, where parse_plain_number spends most of its time. False for any
+// other field. Reads the 16 bytes before `last`.
+bool parse_short_field(const char* first, const char* last, double& value) {
+  const bool negative = *first == '-';
+  first += negative;
+  const std::ptrdiff_t length = last - first;
+  if (length <= 0 || length > 16) return false;
+  // The field is in the last `length` lanes, its last character in lane 15.
+  const __m128i text = _mm_loadu_si128(reinterpret_cast<const __m128i*>(last - 16));
+  const __m128i digits = _mm_sub_epi8(text, _mm_set1_epi8('0'));
+  const __m128i nine = _mm_set1_epi8(9);
+  const auto digit_lanes = unsigned(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(digits, nine), nine)));
+  const unsigned field_lanes = (0xFFFFu << (16 - length)) & 0xFFFFu;
+  const unsigned point = unsigned(_mm_movemask_epi8(_mm_cmpeq_epi8(text, _mm_set1_epi8('.')))) & field_lanes;
+  if (((digit_lanes | point) & field_lanes) != field_lanes || (point & (point - 1))) return false;
+  __m128i packed = digits;
+  std::size_t fraction_digits = 0;
+  std::ptrdiff_t digit_count = length;
+  if (point) {
+    const int at = std::countr_zero(point);
+    fraction_digits = std::size_t(15 - at);
+    digit_count = length - 1;
+    // The lanes up to the point take their left neighbour: the digits close up.
+    const __m128i after_point = lanes_from(at + 1);
+    packed = _mm_or_si128(_mm_andnot_si128(after_point, _mm_slli_si128(digits, 1)), _mm_and_si128(after_point, digits));
+  }
+  if (digit_count == 0) return false;
+  packed = _mm_and_si128(packed, lanes_from(16 - digit_count));
+  // Digits to pairs, pairs to fours, fours to eights: the mantissa's two halves.
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i tens = _mm_set_epi16(1, 10, 1, 10, 1, 10, 1, 10);
+  const __m128i pairs_high = _mm_madd_epi16(_mm_unpacklo_epi8(packed, zero), tens);
+  const __m128i pairs_low = _mm_madd_epi16(_mm_unpackhi_epi8(packed, zero), tens);
+  const __m128i fours =
+      _mm_madd_epi16(_mm_packs_epi32(pairs_high, pairs_low), _mm_set_epi16(1, 100, 1, 100, 1, 100, 1, 100));
+  const __m128i eights =
+      _mm_madd_epi16(_mm_packs_epi32(fours, fours), _mm_set_epi16(1, 10000, 1, 10000, 1, 10000, 1, 10000));
+  const auto high = std::uint64_t(std::uint32_t(_mm_cvtsi128_si32(eights)));
+  const auto low = std::uint64_t(std::uint32_t(_mm_cvtsi128_si32(_mm_srli_si128(eights, 4))));
+  const std::uint64_t mantissa = high * 100000000 + low;
+  // Clinger's fast path, as in parse_plain_number. With a point there are at
+  // most 15 digits, below 2^53: both factors are exact, and the quotient is
+  // the one rounding. Sixteen digits come without a point: the conversion
+  // is the one rounding.
+  const double magnitude = double(mantissa) / exact_powers_of_ten[fraction_digits];
+  value = negative ? -magnitude : magnitude;
+  return true;
+}
+#endif
+
+// True, with its value, when the field [first, last) is one plain number
+// (parse_plain_number's, with a decimal point) and nothing else. The 16
+// bytes before `last` are read when they are from `readable_from` on.
+bool parse_plain_field(const char* first, const char* last, const char* readable_from, double& value) {
+#if defined(__SSE2__)
+  if (last - readable_from >= 16 && parse_short_field(first, last, value)) return true;
+#else
+  (void)readable_from;
+#endif
+  return first < last && parse_plain_number(first, last, false, value) == last;
+}
+
 // Below this many bytes of rows one thread parses them all: a second would
 // cost more to start than it saves.
 constexpr std::size_t parallel_from_bytes = std::size_t(1) << 20;
@@ -194,6 +275,7 @@ struct RowLayout {
   bool trailing_delimiter;  // "a,b," : every row ends with the delimiter
   std::size_t header_line;
   const std::vector<std::string>& names;  // one per column
+  const char* readable_from;              // the file's first byte: fields are read with the bytes before them
 };
 
 // The line of each row, stored only once rows stop being consecutive lines.
@@ -269,6 +351,9 @@ class RowParser {
     const std::size_t first_line = lines.number() + 1;
     const char* p = begin;
     std::size_t parsed = 0;
+#if defined(__SSE2__)
+    if (!layout_.decimal_comma && !layout_.trailing_delimiter) parsed = parse_plain_blocks(p, end, first_line);
+#endif
     while (p < end && rows_ < room_) {
       // A row that turns out not to be plain leaves only values parse() overwrites.
       const char* q = p;
@@ -290,6 +375,59 @@ class RowParser {
   const RowLines& lines() const { return lines_; }
 
  private:
+#if defined(__SSE2__)
+  // The rows from p on, 64 bytes of text at a time: the delimiters and line
+  // ends of a block are found at once, and each field between two is read as
+  // one number. Stops before the first row that is not plain numbers, with p
+  // at its start, and returns the rows read.
+  std::size_t parse_plain_blocks(const char*& p, const char* end, std::size_t first_line) {
+    const std::size_t column_count = columns_.size(), room = room_;
+    double* const* const outputs = columns_.data();
+    const char* const readable_from = layout_.readable_from;
+    const char delimiter = layout_.delimiter;
+    std::size_t row = rows_, column = 0;
+    const char* field = p;
+    const char* row_start = p;
+    [&] {
+      for (const char* block = p; end - block >= 64 && row < room; block += 64) {
+        for (std::uint64_t stops = field_ends(block, delimiter); stops; stops &= stops - 1) {
+          const char* const stop = block + std::countr_zero(stops);
+          const bool line_end = *stop == '\n';
+          const char* const last = line_end && stop > field && stop[-1] == '\r' ? stop - 1 : stop;
+          if (line_end != (column + 1 == column_count) ||
+              !parse_plain_field(field, last, readable_from, outputs[column][row]))
+            return;
+          field = stop + 1;
+          if (!line_end) {
+            ++column;
+            continue;
+          }
+          column = 0;
+          row_start = field;
+          if (++row == room) return;
+        }
+      }
+    }();
+    // The rows read here are consecutive lines.
+    const std::size_t parsed = row - rows_;
+    for (std::size_t i = 0; i < parsed; ++i) note_line(first_line + i);
+    p = row_start;
+    return parsed;
+  }
+
+  // Bit i set where block[i] is the delimiter or '\n'.
+  static std::uint64_t field_ends(const char* block, char delimiter) {
+    const __m128i delimiters = _mm_set1_epi8(delimiter), newlines = _mm_set1_epi8('\n');
+    std::uint64_t stops = 0;
+    for (int part = 0; part < 4; ++part) {
+      const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(block + 16 * part));
+      const __m128i hits = _mm_or_si128(_mm_cmpeq_epi8(bytes, delimiters), _mm_cmpeq_epi8(bytes, newlines));
+      stops |= std::uint64_t(unsigned(_mm_movemask_epi8(hits))) << (16 * part);
+    }
+    return stops;
+  }
+#endif
+
   void note_line(std::size_t number) {
     lines_.add(number);
     ++rows_;
@@ -456,7 +594,7 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
 
   // Every row parsed in place into its column, sized first for every line
   // still to come; a large file in two halves at once.
-  const RowLayout layout{path, delimiter, decimal_comma, trailing_delimiter, header_line, names};
+  const RowLayout layout{path, delimiter, decimal_comma, trailing_delimiter, header_line, names, bytes.data()};
   const bool in_two_halves = bytes.size() - std::min(bytes.size(), lines.offset()) >= parallel_from_bytes &&
                              std::thread::hardware_concurrency() >= 2;
   TextLines second_lines = in_two_halves ? lines.split_half() : TextLines(std::string_view());

@@ -194,10 +194,6 @@ SampleText parse_sample(std::string_view field, bool decimal_comma, double& valu
 
 namespace {
 
-// The powers of ten a double holds exactly.
-constexpr double exact_powers_of_ten[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                                          1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-
 bool is_digit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
 
 // The number the first `count` (1 to 8) digit bytes of `chunk` make (read

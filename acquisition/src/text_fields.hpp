@@ -78,6 +78,10 @@ SampleText parse_sample(std::string_view field, bool decimal_comma, double& valu
 /// double's), which parse_sample() then reads. Rounds as from_chars does.
 const char* parse_plain_number(const char* p, const char* end, bool decimal_comma, double& value);
 
+/// The powers of ten a double holds exactly.
+inline constexpr double exact_powers_of_ten[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                                 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
 /// Parses one sample and throws the reader's error for anything but a finite
 /// number or a missing value: "file:line: found 'abc' in column 3 ('acc');
 /// expected a number". `column` is 1-based.
