@@ -670,28 +670,44 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
   if (has_time) {
     const std::string& time_name = names[time_column];
     std::vector<double> t = std::move(columns[time_column]);
-    for (std::size_t i = 0; i < t.size(); ++i) {
+    if (time_unit != 1.0)
+      for (double& v : t) v *= time_unit;
+    // One pass with no branch to take: the range of the steps, and whether a time is missing.
+    bool increasing = true, missing = !t.empty() && std::isnan(t[0]);
+    double shortest = INFINITY, longest = 0.0;
+    for (std::size_t i = 1; i < t.size(); ++i) {
+      const double s = t[i] - t[i - 1];
+      missing |= std::isnan(t[i]);
+      increasing &= s > 0;
+      shortest = std::min(shortest, s);
+      longest = std::max(longest, s);
+    }
+    for (std::size_t i = 0; missing && i < t.size(); ++i)
       if (std::isnan(t[i]))
         fail_data(where(path, line_of_row(i)),
                   "no time in column " + std::to_string(time_column + 1) + " ('" + time_name + "')",
                   "a time on every row");
-      if (time_unit != 1.0) t[i] *= time_unit;
-    }
-    const double step = median_step(t);
-    if (!time_unit_from_header && options.time_unit.empty() && step > 0 && 1.0 / step < 1.0)
+    // Steps within 0.98 % of each other are all within 1 % of their median,
+    // which is then needed only to tell a rate below 1 Hz, if the longest
+    // step is over 1 s. Sorting for it took most of the time of the checks.
+    const bool regular_by_range = t.size() >= 2 && increasing && longest <= shortest * 1.0098;
+    double median_step_s = NAN;
+    const auto step = [&] {
+      if (std::isnan(median_step_s)) median_step_s = median_step(t);
+      return median_step_s;
+    };
+    if (!time_unit_from_header && options.time_unit.empty() && !(regular_by_range && longest <= 1.0) &&
+        step() > 0 && 1.0 / step() < 1.0)
       fail_usage(where(path, header_line),
-                 "a time column '" + time_name + "' whose median step of " + format_number("%.6g", step) +
-                     " s means " + format_number("%.6g", 1.0 / step) + " Hz if it is in seconds",
+                 "a time column '" + time_name + "' whose median step of " + format_number("%.6g", step()) +
+                     " s means " + format_number("%.6g", 1.0 / step()) + " Hz if it is in seconds",
                  "a rate of at least 1 Hz: if '" + time_name +
                      "' is in milliseconds, give --time-unit ms (or name the column '" + time_name + "_ms')");
-    bool increasing = true, regular = true;
-    double shortest = INFINITY, longest = 0.0;
-    for (std::size_t i = 0; i + 1 < t.size(); ++i) {
-      const double s = t[i + 1] - t[i];
-      if (!(s > 0)) increasing = false;
-      if (std::abs(s - step) > 0.01 * step) regular = false;
-      shortest = std::min(shortest, s);
-      longest = std::max(longest, s);
+    bool regular = regular_by_range;
+    if (!regular_by_range) {
+      regular = true;
+      for (std::size_t i = 0; i + 1 < t.size() && regular; ++i)
+        if (std::abs((t[i + 1] - t[i]) - step()) > 0.01 * step()) regular = false;
     }
     if (increasing && !regular && options.resample_irregular) {
       rate = rate_of_regular_times(t);
@@ -701,14 +717,14 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
       resample_onto_regular_grid(t, signals);
       other["resampled"] = "irregular time column '" + time_name + "' (steps " +
                            format_number("%.6g", shortest) + " to " + format_number("%.6g", longest) +
-                           " s, median " + format_number("%.6g", step) +
+                           " s, median " + format_number("%.6g", step()) +
                            " s) interpolated linearly onto a regular grid at the mean rate " +
                            format_number("%.9g", rate) + " Hz";
     } else if (t.size() >= 2 && increasing && regular) {
       rate = rate_of_regular_times(t);  // the checks rate_from_times makes have passed just above
     } else {
       try {
-        rate = rate_from_times(t, path, first_data_line, step);
+        rate = rate_from_times(t, path, first_data_line, step());
       } catch (const Error& e) {
         // rate_from_times numbers rows as consecutive lines; name the real one.
         const std::string_view at = e.where();
