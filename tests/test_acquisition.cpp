@@ -2,7 +2,13 @@
 // and the checks every reader shares. The readers have their own test files.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <thread>
 #include <random>
 #include <algorithm>
 
@@ -260,6 +266,56 @@ TEST(Cli, InfoWithoutFileIsUsageAndMissingFileIsBadData) {
   EXPECT_NE(missing.err.find("/nonexistent/rec.csv"), std::string::npos) << missing.err;
   EXPECT_EQ(missing.out, "");
   EXPECT_EQ(bcg::test::run_bcg({"no-such-command"}).exit_code, 2);
+}
+
+// A FIFO written by a second thread: the reader sees a pipe, which it can read once.
+std::thread fifo_of(const std::filesystem::path& fifo, const std::filesystem::path& source) {
+  if (::mkfifo(fifo.c_str(), 0600) != 0) throw std::runtime_error("mkfifo");
+  return std::thread([fifo, bytes = bcg::test::read_text(source)] {
+    std::ofstream out(fifo, std::ios::binary);
+    out.write(bytes.data(), std::streamsize(bytes.size()));
+  });
+}
+
+TEST(Checksum, OfTheBytesReadForTextAndOtherFormatsAlike) {
+  bcg::test::ScratchDir dir;
+  std::string text = "t,x\n";
+  for (int i = 0; i < 200000; ++i) text += std::to_string(i) + "e-3," + std::to_string(i % 17) + "\n";  // 2.4 MB
+  bcg::test::write_text(dir / "r.csv", text);
+  acq::ReadOptions options;
+  EXPECT_EQ(acq::read(dir / "r.csv", options).sha256, "");  // not asked
+  options.checksum = true;
+  EXPECT_EQ(acq::read(dir / "r.csv", options).sha256, acq::file_sha256(dir / "r.csv"));
+  const auto mat = std::filesystem::path(BCG_FIXTURE_DIR) / "mat" / "plain_v4_scipy.mat";
+  options.fs_hz = 20;
+  EXPECT_EQ(acq::read(mat, options).sha256, acq::file_sha256(mat));
+}
+
+TEST(Checksum, APipedCsvReadsAsItsFileAndAPipedMatIsRefused) {
+  bcg::test::ScratchDir dir;
+  std::string text = "t,x,y\n";
+  for (int i = 0; i < 3000; ++i) text += std::to_string(i) + "e-3," + std::to_string(i % 17) + ",-0.5\n";
+  bcg::test::write_text(dir / "r.csv", text);
+  acq::ReadOptions options;
+  options.checksum = true;
+  std::thread writer = fifo_of(dir / "csv.fifo", dir / "r.csv");
+  const auto piped = acq::read(dir / "csv.fifo", options);
+  writer.join();
+  const auto file = acq::read(dir / "r.csv", options);
+  ASSERT_EQ(piped.channels.size(), 2u);  // the header was not lost to the format's guess
+  EXPECT_EQ(piped.channel("x").samples, file.channel("x").samples);
+  EXPECT_EQ(piped.channel("y").rate_hz, file.channel("y").rate_hz);
+  EXPECT_EQ(piped.sha256, file.sha256);
+
+  writer = fifo_of(dir / "piped.mat", std::filesystem::path(BCG_FIXTURE_DIR) / "mat" / "plain_v4_scipy.mat");
+  try {
+    (void)acq::read(dir / "piped.mat", options);
+    ADD_FAILURE() << "a piped MAT file was read";
+  } catch (const bcg::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("MAT recording from a pipe"), std::string::npos) << e.what();
+    EXPECT_EQ(e.exit_code(), 1);
+  }
+  writer.join();
 }
 
 TEST(Checksum, Sha256OfKnownBytes) {

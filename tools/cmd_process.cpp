@@ -1,6 +1,5 @@
 // bcg process RECORDING: the averaged BCG template (dsp::run) and the fate of
 // every beat, written as template.csv, beats.csv, summary.json, config.toml.
-#include <future>
 #include <memory>
 #include <string>
 
@@ -25,22 +24,17 @@ void run_process(const ProcessArgs& args) {
   const dsp::PipelineConfig config = args.pipeline.pipeline_config(settings);
   const std::filesystem::path input = args.file;
   StagedOutput out(args.out, args.force);  // refuses an existing folder before any work
-  // The checksum of a regular file for summary.json, on a second thread
-  // meanwhile (a night's file takes about half a second to hash); a pipe's
-  // bytes can be read once only, so after the reading as before.
-  std::future<std::string> input_sha256;
-  std::error_code not_regular;
-  if (std::filesystem::is_regular_file(input, not_regular))
-    input_sha256 = std::async(std::launch::async, [&input] { return acquisition::file_sha256(input); });
-  // Only the channels the pipeline reads: a night's other channels are never decoded.
+  // Only the channels the pipeline reads: a night's other channels are never
+  // decoded. The checksum for summary.json is of the bytes read, on a second
+  // thread meanwhile (a night's file takes about half a second to hash).
   auto read_options = args.recording.read_options();
+  read_options.checksum = true;
   read_options.only_channels = {config.acc_channel};
   if (config.reference.kind != dsp::ReferenceKind::peaks && config.reference_channel != config.acc_channel)
     read_options.only_channels.push_back(config.reference_channel);
   const auto recording = acquisition::read(input, read_options);
   const auto result = dsp::run(recording, config);
-  write_process_outputs(out.path(), input, recording, result, config, settings,
-                        input_sha256.valid() ? input_sha256.get() : std::string());
+  write_process_outputs(out.path(), input, recording, result, config, settings);
   out.commit();
 }
 

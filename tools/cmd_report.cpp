@@ -50,7 +50,9 @@ void run_report(ReportArgs args) {
   const std::filesystem::path input = args.file;
   StagedOutput out(args.out, args.force);
 
-  const auto recording = acquisition::read(input, args.recording.read_options());
+  auto read_options = args.recording.read_options();
+  read_options.checksum = true;
+  const auto recording = acquisition::read(input, read_options);
   const auto measured = dsp::run(recording, config);
   const double cycle_s = double(measured.overall.acc.size()) * measured.overall.dt_s;
   const auto side = simulated_side(args.simulated, config.bandpass, cycle_s, measured.median_beat_s);
@@ -80,7 +82,7 @@ void run_report(ReportArgs args) {
   in.circuit = &side.circuit;
   in.simulation = &*side.simulation;
   in.comparison = &comparison;
-  in.provenance = {BCG_VERSION, command_line(), acquisition::file_sha256(input),
+  in.provenance = {BCG_VERSION, command_line(), recording.sha256,
                    settings.to_toml(config) + "\n" + file_text(out.path() / "parameters.toml")};
   write_text_file(out.path() / "report.html", compare::report_html(in));
   out.commit();

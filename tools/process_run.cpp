@@ -79,13 +79,12 @@ dsp::PipelineConfig PipelineOptions::pipeline_config(DspSettings& settings) cons
 
 void write_process_outputs(const std::filesystem::path& dir, const std::filesystem::path& input,
                            const acquisition::Recording& recording, const dsp::TemplateResult& result,
-                           const dsp::PipelineConfig& config, const DspSettings& settings,
-                           const std::string& input_sha256) {
+                           const dsp::PipelineConfig& config, const DspSettings& settings) {
   write_template(dir / "template.csv", result.overall, result.calibrated);
   write_beats(dir / "beats.csv", result.beats);
   nlohmann::ordered_json summary;
   summary["program"] = {{"name", "bcg"}, {"version", BCG_VERSION}};
-  summary["input"] = {{"file", input.string()}, {"sha256", input_sha256.empty() ? acquisition::file_sha256(input) : input_sha256}, {"format", recording.format},
+  summary["input"] = {{"file", input.string()}, {"sha256", recording.sha256}, {"format", recording.format},
                       {"duration_s", result.duration_s}, {"rate_hz", result.fs_hz}};
   summary["acc_channel"] = recording.channel(config.acc_channel).name;
   summary["unit"] = result.unit;

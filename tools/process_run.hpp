@@ -28,12 +28,10 @@ struct PipelineOptions {
   dsp::PipelineConfig pipeline_config(DspSettings& settings) const;
 };
 
-/// Writes the outputs of `bcg process` for `result` into `dir`. `input_sha256`
-/// is the input's acquisition::file_sha256 when the caller has it already
-/// (empty: computed here).
+/// Writes the outputs of `bcg process` for `result` into `dir`; the input's
+/// checksum is the recording's (read with ReadOptions::checksum).
 void write_process_outputs(const std::filesystem::path& dir, const std::filesystem::path& input,
                            const acquisition::Recording& recording, const dsp::TemplateResult& result,
-                           const dsp::PipelineConfig& config, const DspSettings& settings,
-                           const std::string& input_sha256 = {});
+                           const dsp::PipelineConfig& config, const DspSettings& settings);
 
 }  // namespace bcg::tools

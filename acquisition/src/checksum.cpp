@@ -7,8 +7,24 @@
 #include <fstream>
 
 #include "bcg/acquisition.hpp"
+#include "readers.hpp"
 
 namespace bcg::acquisition {
+namespace {
+
+std::string hex_digest(sha256_ctx& context) {
+  std::array<std::uint8_t, SHA256_DIGEST_SIZE> digest;
+  sha256_digest(&context, digest.size(), digest.data());
+  std::string hex;
+  for (std::uint8_t byte : digest) {
+    char text[3];
+    std::snprintf(text, sizeof text, "%02x", byte);
+    hex += text;
+  }
+  return hex;
+}
+
+}  // namespace
 
 std::string file_sha256(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -22,15 +38,14 @@ std::string file_sha256(const std::filesystem::path& path) {
       sha256_update(&context, std::size_t(in.gcount()), reinterpret_cast<const std::uint8_t*>(buffer.data()));
   }
   if (in.bad()) fail_data(path.string(), "a read error", "a readable file");
-  std::array<std::uint8_t, SHA256_DIGEST_SIZE> digest;
-  sha256_digest(&context, digest.size(), digest.data());
-  std::string hex;
-  for (std::uint8_t byte : digest) {
-    char text[3];
-    std::snprintf(text, sizeof text, "%02x", byte);
-    hex += text;
-  }
-  return hex;
+  return hex_digest(context);
+}
+
+std::string detail::bytes_sha256(std::string_view bytes) {
+  sha256_ctx context;
+  sha256_init(&context);
+  sha256_update(&context, bytes.size(), reinterpret_cast<const std::uint8_t*>(bytes.data()));
+  return hex_digest(context);
 }
 
 }  // namespace bcg::acquisition

@@ -501,9 +501,8 @@ void parse_rows(RowParser& parser, TextLines& lines,
 
 }  // namespace
 
-Recording read_delimited(const std::filesystem::path& path, const ReadOptions& options) {
-  FileBytes file = load_file(path);
-  const std::string_view bytes = file.view();
+Recording read_delimited(const std::filesystem::path& path, LoadedText& text, const ReadOptions& options) {
+  const std::string_view bytes = text.view();
   // The head is checked now, the rest of a large file in the pass that counts its lines.
   constexpr std::size_t head_checked_first = std::size_t(1) << 16;
   require_text(bytes.substr(0, head_checked_first), path);
@@ -651,7 +650,7 @@ Recording read_delimited(const std::filesystem::path& path, const ReadOptions& o
   }
   // The text is read: released now, its pages go back before the checks and
   // the caller allocate, which then tend to get them again rather than new ones.
-  file = FileBytes();
+  text.release();
   const std::size_t rows = columns.front().size();
   if (rows == 0)
     fail_data(where(path, header_line), "a header row and no rows of samples",

@@ -151,9 +151,8 @@ class LabChartReader {
   LabChartReader(const std::filesystem::path& path, const ReadOptions& options)
       : path_(path), options_(options) {}
 
-  Recording read() {
-    const FileBytes file = load_file(path_);
-    const std::string_view bytes = file.view();
+  Recording read(const LoadedText& text) {
+    const std::string_view bytes = text.view();
     require_text(bytes, path_);
     TextLines lines(bytes);
     std::size_t header_lines = 0;
@@ -472,8 +471,8 @@ bool looks_like_labchart_text(std::string_view head) {
   return false;
 }
 
-Recording read_labchart_text(const std::filesystem::path& path, const ReadOptions& options) {
-  return LabChartReader(path, options).read();
+Recording read_labchart_text(const std::filesystem::path& path, LoadedText& text, const ReadOptions& options) {
+  return LabChartReader(path, options).read(text);
 }
 
 }  // namespace bcg::acquisition::detail

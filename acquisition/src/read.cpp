@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <future>
+#include <optional>
 
 #include "readers.hpp"
 
@@ -62,6 +64,17 @@ Format format_by_name(const std::string& name) {
   fail_usage("--format", "'" + name + "'", "one of csv, labchart-text, mat, sound, edf");
 }
 
+const char* format_name(Format format) {
+  switch (format) {
+    case Format::delimited: return "CSV";
+    case Format::labchart_text: return "LabChart text";
+    case Format::mat: return "MAT";
+    case Format::sound: return "sound";
+    case Format::edf: return "EDF";
+  }
+  return "";
+}
+
 Format detect(const std::filesystem::path& path, std::string_view head) {
   if (starts_with(head, "MATLAB") || starts_with(head, "\x89HDF")) return Format::mat;
   if (looks_like_edf(head)) return Format::edf;
@@ -82,20 +95,43 @@ Format detect(const std::filesystem::path& path, std::string_view head) {
 Recording read(const std::filesystem::path& path, const ReadOptions& options) {
   if (options.fs_hz && !(*options.fs_hz > 0 && std::isfinite(*options.fs_hz)))
     fail_usage("--fs", std::to_string(*options.fs_hz), "a positive sample rate in Hz");
+  // A pipe, or any other file that is not regular, can be read only once:
+  // whole, then its format is guessed from the bytes in memory.
+  std::error_code ec;
+  std::optional<detail::LoadedText> text;
+  if (!std::filesystem::is_regular_file(path, ec) && std::filesystem::exists(path, ec) &&
+      !std::filesystem::is_directory(path, ec))
+    text.emplace(detail::load_file(path));
+  const std::string head = text ? std::string(text->view().substr(0, 4096)) : first_bytes(path, 4096);
   // load_file gives the clear message for a missing, empty or unreadable file.
-  const std::string head = first_bytes(path, 4096);
   if (head.empty()) (void)detail::load_file(path);
 
   const Format format = options.format.empty() ? detect(path, head) : format_by_name(options.format);
+  const bool is_text = format == Format::delimited || format == Format::labchart_text;
+  if (text && !is_text)
+    fail_data(path.string(), std::string("a ") + format_name(format) + " recording from a pipe",
+              "a regular file: only CSV and LabChart text recordings can be read from a pipe");
+  std::future<std::string> file_checksum;
+  if (is_text) {
+    if (!text) text.emplace(detail::load_file(path));
+    if (options.checksum) text->start_checksum();
+  } else if (options.checksum) {
+    file_checksum = std::async(std::launch::async, [&path] { return file_sha256(path); });
+  }
   Recording recording;
   switch (format) {
-    case Format::delimited: recording = detail::read_delimited(path, options); break;
-    case Format::labchart_text: recording = detail::read_labchart_text(path, options); break;
+    case Format::delimited: recording = detail::read_delimited(path, *text, options); break;
+    case Format::labchart_text: recording = detail::read_labchart_text(path, *text, options); break;
     case Format::mat: recording = detail::read_mat(path, options); break;
     case Format::sound: recording = detail::read_sound(path, options); break;
     case Format::edf: recording = detail::read_edf(path, options); break;
   }
   recording.source = path;
+  if (text) {
+    recording.sha256 = text->checksum();
+    text.reset();  // the bytes are no longer needed
+  }
+  if (file_checksum.valid()) recording.sha256 = file_checksum.get();
   detail::apply_sidecar(recording, path, options);
   if (!options.only_channels.empty()) {
     const std::vector<bool> selected = detail::selected_channels(recording, options);

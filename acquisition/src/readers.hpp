@@ -3,9 +3,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "bcg/acquisition.hpp"
@@ -14,8 +16,10 @@ namespace bcg::acquisition::detail {
 
 // One reader per format family; each fills source and format, names every
 // channel, and throws bcg::Error naming the file and the line or offset.
-Recording read_delimited(const std::filesystem::path& path, const ReadOptions& options);      // delimited.cpp
-Recording read_labchart_text(const std::filesystem::path& path, const ReadOptions& options);  // labchart_text.cpp
+class LoadedText;
+Recording read_delimited(const std::filesystem::path& path, LoadedText& text, const ReadOptions& options);  // delimited.cpp
+Recording read_labchart_text(const std::filesystem::path& path, LoadedText& text,
+                             const ReadOptions& options);  // labchart_text.cpp
 Recording read_mat(const std::filesystem::path& path, const ReadOptions& options);            // mat.cpp
 Recording read_sound(const std::filesystem::path& path, const ReadOptions& options);          // sound.cpp
 Recording read_edf(const std::filesystem::path& path, const ReadOptions& options);            // edf.cpp
@@ -89,6 +93,39 @@ class FileBytes {
 /// The whole file as bytes. Throws for a missing, unreadable or empty file, a
 /// directory, or a file larger than the memory this process may use.
 FileBytes load_file(const std::filesystem::path& path);
+
+/// The SHA-256 of `bytes`, as file_sha256 gives it.
+std::string bytes_sha256(std::string_view bytes);
+
+/// A text recording's bytes, read once (a pipe cannot be read again), with
+/// their SHA-256 computed on a second thread meanwhile when asked.
+class LoadedText {
+ public:
+  explicit LoadedText(FileBytes bytes) : bytes_(std::move(bytes)) {}
+  std::string_view view() const { return bytes_.view(); }
+  void start_checksum() {
+    checksum_ = std::async(std::launch::async, [text = view()] { return bytes_sha256(text); });
+  }
+  /// Frees the bytes, once their checksum (if started) is done: the reader's
+  /// later steps then tend to get their pages again rather than new ones.
+  void release() {
+    finish_checksum();
+    bytes_ = FileBytes();
+  }
+  /// The checksum, or "" if none was started.
+  std::string checksum() {
+    finish_checksum();
+    return digest_;
+  }
+
+ private:
+  void finish_checksum() {
+    if (checksum_.valid()) digest_ = checksum_.get();
+  }
+  FileBytes bytes_;
+  std::future<std::string> checksum_;  // after bytes_: destroyed first, so it never outlives them
+  std::string digest_;
+};
 
 /// The most channels a recording may have: libsndfile's own limit. A header
 /// of more columns is refused before anything is set up for them.

@@ -70,6 +70,7 @@ struct Recording {
   std::string format;  ///< "csv", "labchart-text", "labchart-mat", "mat", "sound/WAV", "edf", ...
   std::vector<Channel> channels;
   Metadata metadata;
+  std::string sha256;  ///< of the file's bytes as read, when ReadOptions::checksum; else empty
 
   /// The channel named `query` (its name or an alias), or, when no channel has
   /// that name and `query` is a number, the channel at that 1-based index
@@ -97,9 +98,14 @@ struct ReadOptions {
   /// file is decoded in blocks, so memory holds the chosen channels only. A
   /// name no channel answers to is Recording::channel()'s usage Error.
   std::vector<std::string> only_channels;
+  /// Recording::sha256 as well, of the very bytes read: for a text file (or
+  /// a pipe) from memory on a second thread, for another from the file
+  /// alongside the reading.
+  bool checksum = false;
 };
 
 /// Reads `path` with the reader its content (then its extension) calls for.
+/// A pipe is read once, to its end: CSV and LabChart text only.
 Recording read(const std::filesystem::path& path, const ReadOptions& options = {});
 
 /// How an accelerometer's output becomes acceleration. Defaults: the paper's
