@@ -251,18 +251,6 @@ bool parse_short_field(const char* first, const char* last, double& value) {
 }
 #endif
 
-// True, with its value, when the field [first, last) is one plain number
-// (parse_plain_number's, with a decimal point) and nothing else. The 16
-// bytes before `last` are read when they are from `readable_from` on.
-bool parse_plain_field(const char* first, const char* last, const char* readable_from, double& value) {
-#if defined(__SSE2__)
-  if (last - readable_from >= 16 && parse_short_field(first, last, value)) return true;
-#else
-  (void)readable_from;
-#endif
-  return first < last && parse_plain_number(first, last, false, value) == last;
-}
-
 // Below this many bytes of rows one thread parses them all: a second would
 // cost more to start than it saves.
 constexpr std::size_t parallel_from_bytes = std::size_t(1) << 20;
@@ -388,15 +376,23 @@ class RowParser {
     std::size_t row = rows_, column = 0;
     const char* field = p;
     const char* row_start = p;
+    // A field too long for one register (a full-precision number) is read by
+    // parse_plain_number; where most are, its own row loop is faster.
+    constexpr std::size_t rows_judged = 256;
+    std::size_t long_fields = 0, judged_from = row;
     [&] {
       for (const char* block = p; end - block >= 64 && row < room; block += 64) {
         for (std::uint64_t stops = field_ends(block, delimiter); stops; stops &= stops - 1) {
           const char* const stop = block + std::countr_zero(stops);
           const bool line_end = *stop == '\n';
           const char* const last = line_end && stop > field && stop[-1] == '\r' ? stop - 1 : stop;
-          if (line_end != (column + 1 == column_count) ||
-              !parse_plain_field(field, last, readable_from, outputs[column][row]))
-            return;
+          if (line_end != (column + 1 == column_count)) return;
+          double& value = outputs[column][row];
+          // The 16 bytes before a field's end are read: from the file's first byte on.
+          if (last - readable_from < 16 || !parse_short_field(field, last, value)) {
+            if (field == last || parse_plain_number(field, last, false, value) != last) return;
+            ++long_fields;
+          }
           field = stop + 1;
           if (!line_end) {
             ++column;
@@ -405,6 +401,11 @@ class RowParser {
           column = 0;
           row_start = field;
           if (++row == room) return;
+          if (row - judged_from == rows_judged) {
+            if (4 * long_fields > 3 * rows_judged * column_count) return;
+            long_fields = 0;
+            judged_from = row;
+          }
         }
       }
     }();
