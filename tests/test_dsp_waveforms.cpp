@@ -84,6 +84,32 @@ TEST(DspWaveforms, ReusedResamplerAndLagSearchEqualFreshOnes) {
   EXPECT_EQ(search.fit(random(801)).correlation, bcg::dsp::LagFit{}.correlation);  // beyond its range: none
 }
 
+// Two waveforms share one transform; one that is not finite gets no fit
+// and leaves the other's as it is alone.
+TEST(DspWaveforms, APairedLagSearchIsTheTwoSearchesAlone) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<double> reference(800), w1(800), w2(800);
+  for (double& v : reference) v = gauss(rng);
+  for (std::size_t i = 0; i < 800; ++i) {
+    w1[i] = reference[(i + 37) % 800] + 0.3 * gauss(rng);
+    w2[i] = 50.0 * reference[(i + 800 - 120) % 800] + 20.0 * gauss(rng);
+  }
+  bcg::dsp::detail::LagSearch search(reference, 800);
+  const auto [fit1, fit2] = search.fit_pair(w1, w2);
+  const auto alone1 = bcg::dsp::best_lag(w1, reference), alone2 = bcg::dsp::best_lag(w2, reference);
+  EXPECT_EQ(fit1.lag, alone1.lag);
+  EXPECT_EQ(fit2.lag, alone2.lag);
+  EXPECT_NEAR(fit1.correlation, alone1.correlation, 1e-13);
+  EXPECT_NEAR(fit2.correlation, alone2.correlation, 1e-13);
+  std::vector<double> spoilt = w1;
+  spoilt[400] = INFINITY;
+  const auto [none, kept] = search.fit_pair(spoilt, w2);
+  EXPECT_EQ(none.correlation, bcg::dsp::LagFit{}.correlation);
+  EXPECT_EQ(kept.lag, alone2.lag);
+  EXPECT_NEAR(kept.correlation, alone2.correlation, 1e-13);
+}
+
 TEST(DspWaveforms, LinearResampleInterpolatesOnTheSameGrid) {
   // Closed form: a straight line stays on the line, the closing sample included.
   std::vector<double> x(10);

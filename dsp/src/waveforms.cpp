@@ -254,11 +254,13 @@ LagFit LagSearch::best_in(bool imaginary, double ww) const {
 
 std::pair<LagFit, LagFit> LagSearch::fit_pair(std::span<const double> w1, std::span<const double> w2) {
   if (size_ == 0) return {};
+  // 0 for a waveform that gets no fit: lags beyond the search's range, or
+  // values that are not finite, which would spoil the other's transform too.
   auto energy = [this](std::span<const double> w) {
-    if (w.size() > waveform_length_) return 0.0;  // lags beyond the search's range: none
+    if (w.size() > waveform_length_) return 0.0;
     double ww = 0;
     for (double v : w) ww += v * v;
-    return rr_ > 0 ? ww : 0.0;
+    return rr_ > 0 && std::isfinite(ww) ? ww : 0.0;
   };
   const double ww1 = energy(w1), ww2 = energy(w2);
   if (!(ww1 > 0) && !(ww2 > 0)) return {};
