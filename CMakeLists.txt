@@ -43,6 +43,13 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
+# toml++'s code is compiled into bcg (model/src/toml_implementation.cpp)
+# rather than linked as libtomlplusplus.so, whose loading cost every command
+# about 0.7 ms of start-up.
+get_target_property(BCG_TOML_INCLUDE_DIRS tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
+add_library(bcg_toml INTERFACE)
+target_include_directories(bcg_toml INTERFACE ${BCG_TOML_INCLUDE_DIRS})
+target_compile_definitions(bcg_toml INTERFACE TOML_HEADER_ONLY=0)
 find_package(nlohmann_json 3 REQUIRED)
 # SHA-256 of inputs, for provenance: Nettle, linked statically when its
 # archive is there (a shared libcrypto cost every command 6 ms of start-up).
@@ -51,6 +58,11 @@ find_path(NETTLE_INCLUDE_DIR nettle/sha2.h REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Random's Sobol sequence, Boost.Math's normal quantile
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# FFTW from the archive libfftw3-dev ships, for the same reason (1 ms).
+find_library(FFTW3_ARCHIVE NAMES libfftw3.a HINTS ${FFTW3_LIBRARY_DIRS} REQUIRED)
+add_library(bcg_fftw3 STATIC IMPORTED)
+set_target_properties(bcg_fftw3 PROPERTIES IMPORTED_LOCATION ${FFTW3_ARCHIVE}
+  INTERFACE_INCLUDE_DIRECTORIES "${FFTW3_INCLUDE_DIRS}" INTERFACE_LINK_LIBRARIES m)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 # edflib (libedf-dev) ships only a header and a static library.

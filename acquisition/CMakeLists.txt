@@ -2,7 +2,9 @@
 add_library(bcg_error INTERFACE)
 target_include_directories(bcg_error INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
-# zlib (a dependency of libmatio-dev) inflates a compressed MAT variable's header to check it.
+# zlib (a dependency of libmatio-dev) inflates a compressed MAT variable's
+# header to check it; linked from its archive, like FFTW.
+set(ZLIB_USE_STATIC_LIBS ON)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 file(GLOB BCG_ACQUISITION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
@@ -10,17 +12,24 @@ add_library(bcg_acquisition ${BCG_ACQUISITION_SOURCES})
 target_include_directories(bcg_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bcg_acquisition PUBLIC bcg_error
-  PRIVATE ${NETTLE_LIBRARY} nlohmann_json::nlohmann_json PkgConfig::SNDFILE ZLIB::ZLIB edflib::edflib Threads::Threads
+  PRIVATE ${NETTLE_LIBRARY} nlohmann_json::nlohmann_json ZLIB::ZLIB edflib::edflib Threads::Threads
           ${CMAKE_DL_LIBS})
 
-# libmatio is opened at run time by its soname (src/mat.cpp says why), so it
-# is found here for its header and its soname, not linked.
-target_include_directories(bcg_acquisition PRIVATE ${MATIO_INCLUDE_DIRS} ${NETTLE_INCLUDE_DIR})
-find_library(BCG_MATIO_FILE NAMES matio HINTS ${MATIO_LIBRARY_DIRS} REQUIRED)
-execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${BCG_MATIO_FILE} OUTPUT_VARIABLE matio_headers ERROR_QUIET)
-if(matio_headers MATCHES "SONAME +([^ \n]+)")
-  set(BCG_MATIO_SONAME ${CMAKE_MATCH_1})
-else()
-  set(BCG_MATIO_SONAME ${BCG_MATIO_FILE})
-endif()
-target_compile_definitions(bcg_acquisition PRIVATE BCG_MATIO_LIBRARY="${BCG_MATIO_SONAME}")
+# libmatio and libsndfile are opened at run time by their sonames (src/mat.cpp
+# and include/bcg/sound_library.hpp say why), so they are found here for their
+# headers and sonames, not linked.
+function(bcg_soname variable library_name library_dirs)
+  find_library(BCG_${library_name}_FILE NAMES ${library_name} HINTS ${library_dirs} REQUIRED)
+  execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${BCG_${library_name}_FILE} OUTPUT_VARIABLE headers ERROR_QUIET)
+  if(headers MATCHES "SONAME +([^ \n]+)")
+    set(${variable} ${CMAKE_MATCH_1} PARENT_SCOPE)
+  else()
+    set(${variable} ${BCG_${library_name}_FILE} PARENT_SCOPE)
+  endif()
+endfunction()
+bcg_soname(BCG_MATIO_SONAME matio "${MATIO_LIBRARY_DIRS}")
+bcg_soname(BCG_SNDFILE_SONAME sndfile "${SNDFILE_LIBRARY_DIRS}")
+target_include_directories(bcg_acquisition PRIVATE ${MATIO_INCLUDE_DIRS} ${NETTLE_INCLUDE_DIR}
+                                           PUBLIC ${SNDFILE_INCLUDE_DIRS})
+target_compile_definitions(bcg_acquisition PRIVATE BCG_MATIO_LIBRARY="${BCG_MATIO_SONAME}"
+                                                   BCG_SNDFILE_LIBRARY="${BCG_SNDFILE_SONAME}")

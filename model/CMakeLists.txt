@@ -8,7 +8,8 @@ target_include_directories(bcg_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bcg_model PUBLIC bcg_error
   PRIVATE SUNDIALS::cvode_static SUNDIALS::nvecserial_static SUNDIALS::sunmatrixdense_static
-          Eigen3::Eigen tomlplusplus::tomlplusplus Boost::headers)
+          Eigen3::Eigen Boost::headers
+  PUBLIC bcg_toml)
 
 # The built-in netlist, compiled in as a string literal (re-generated when it changes).
 set(BCG_DEFAULT_CIRCUIT ${CMAKE_CURRENT_SOURCE_DIR}/circuits/default.toml)

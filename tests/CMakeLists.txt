@@ -10,8 +10,8 @@ target_include_directories(bcg_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   ${PROJECT_SOURCE_DIR}/acquisition/src ${PROJECT_SOURCE_DIR}/dsp/src
   ${PROJECT_SOURCE_DIR}/model/src ${PROJECT_SOURCE_DIR}/compare/src)
 target_link_libraries(bcg_test_support PUBLIC bcg_acquisition bcg_dsp bcg_model bcg_compare
-  GTest::gtest GTest::gmock nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus
-  PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib PkgConfig::FFTW3)
+  GTest::gtest GTest::gmock nlohmann_json::nlohmann_json bcg_toml
+  PkgConfig::SNDFILE PkgConfig::MATIO edflib::edflib bcg_fftw3)
 target_compile_definitions(bcg_test_support PUBLIC
   BCG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BCG_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"

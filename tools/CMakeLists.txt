@@ -7,7 +7,7 @@ list(REMOVE_ITEM BCG_TOOL_SOURCES ${BCG_TOOL_PARTS})
 add_library(bcg_tool_parts STATIC ${BCG_TOOL_PARTS})
 target_include_directories(bcg_tool_parts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bcg_tool_parts PUBLIC bcg_acquisition bcg_dsp bcg_model bcg_compare
-  CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus PkgConfig::SNDFILE)
+  CLI11::CLI11 nlohmann_json::nlohmann_json bcg_toml)
 add_executable(bcg ${BCG_TOOL_SOURCES})
 target_compile_definitions(bcg PRIVATE BCG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(bcg PRIVATE bcg_tool_parts)
@@ -15,6 +15,12 @@ target_link_libraries(bcg PRIVATE bcg_tool_parts)
 # the work is: in a Release build, -O1 compiles them in two thirds of the time
 # (CLI11, JSON and TOML are header-only) and they run no slower.
 target_compile_options(bcg PRIVATE $<$<CONFIG:Release>:-O1>)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT BCG_SANITIZE AND NOT BCG_BUILD_FUZZERS)
+  # The C++ runtime from its archive: loading and relocating libstdc++.so cost
+  # every command about 2.5 ms of start-up. The modules bcg opens (MPI, matio,
+  # libsndfile) keep their own, behind C interfaces.
+  target_link_options(bcg PRIVATE -static-libstdc++ -static-libgcc)
+endif()
 if(MPI_CXX_FOUND)
   # The MPI calls live in bcg-mpi.so beside bcg, opened only for a distributed
   # study (mpi/transport.hpp says why).

@@ -6,7 +6,6 @@
 // the sidecar's "scale" giving full_scale_V back; .wav stores float32 volts
 // (scale 1). All three files are written to hidden siblings and renamed when
 // complete; on failure none of them remains.
-#include <sndfile.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bcg/error.hpp"
+#include "bcg/sound_library.hpp"
 #include "commands.hpp"
 #include "interrupt.hpp"
 #include "model_options.hpp"
@@ -83,7 +83,8 @@ std::string lowercase_extension(const fs::path& path) {
 }
 
 struct SndfileCloser {
-  void operator()(SNDFILE* file) const { sf_close(file); }
+  decltype(&sf_close) close;
+  void operator()(SNDFILE* file) const { close(file); }
 };
 
 void write_sound(const fs::path& path, const SynthRecording& rec, bool flac) {
@@ -91,13 +92,14 @@ void write_sound(const fs::path& path, const SynthRecording& rec, bool flac) {
   info.samplerate = int(SynthFacts::rate_hz);
   info.channels = int(rec.channels.size());
   info.format = flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAV | SF_FORMAT_FLOAT);
-  std::unique_ptr<SNDFILE, SndfileCloser> file(sf_open(path.c_str(), SFM_WRITE, &info));
-  if (!file) fail_data(path.string(), std::string("a file that cannot be written (") + sf_strerror(nullptr) + ")",
+  const acquisition::SoundLibrary& sf = acquisition::sound_library(path.string());
+  std::unique_ptr<SNDFILE, SndfileCloser> file(sf.open(path.c_str(), SFM_WRITE, &info), SndfileCloser{sf.close});
+  if (!file) fail_data(path.string(), std::string("a file that cannot be written (") + sf.strerror(nullptr) + ")",
                        "a writable place for --out");
   // A PEAK chunk carries the time of writing; without it the bytes depend on the seed only.
-  sf_command(file.get(), SFC_SET_ADD_PEAK_CHUNK, nullptr, SF_FALSE);
-  sf_set_string(file.get(), SF_STR_SOFTWARE, "bcg synth");
-  sf_set_string(file.get(), SF_STR_COMMENT, "synthetic BCG recording; channels, units and scale in the .json sidecar");
+  sf.command(file.get(), SFC_SET_ADD_PEAK_CHUNK, nullptr, SF_FALSE);
+  sf.set_string(file.get(), SF_STR_SOFTWARE, "bcg synth");
+  sf.set_string(file.get(), SF_STR_COMMENT, "synthetic BCG recording; channels, units and scale in the .json sidecar");
 
   const std::size_t frames = rec.channels.front().volts.size(), channels = rec.channels.size();
   constexpr std::size_t chunk = 1 << 14;
@@ -115,17 +117,17 @@ void write_sound(const fs::path& path, const SynthRecording& rec, bool flac) {
                                          -full, full - 1);
           codes[i * channels + c] = int(code) * 256;
         }
-      written = sf_writef_int(file.get(), codes.data(), sf_count_t(count));
+      written = sf.writef_int(file.get(), codes.data(), sf_count_t(count));
     } else {
       for (std::size_t i = 0; i < count; ++i)
         for (std::size_t c = 0; c < channels; ++c) floats[i * channels + c] = float(rec.channels[c].volts[start + i]);
-      written = sf_writef_float(file.get(), floats.data(), sf_count_t(count));
+      written = sf.writef_float(file.get(), floats.data(), sf_count_t(count));
     }
     if (written != sf_count_t(count))
-      fail_data(path.string(), std::string("a write that failed (") + sf_strerror(file.get()) + ")",
+      fail_data(path.string(), std::string("a write that failed (") + sf.strerror(file.get()) + ")",
                 "room for the recording");
   }
-  if (sf_close(file.release()) != 0)
+  if (sf.close(file.release()) != 0)
     fail_data(path.string(), "a file that could not be completed", "room for the recording");
 }
 

@@ -12,7 +12,6 @@
 //   firstsampleoffset C x B;  tickrate 1 x B [ticks/s]
 //   com               K x 5: channel (-1 all), block, position [ticks],
 //                     type, 1-based row of comtext
-#include <dlfcn.h>
 #include <matio.h>
 #include <zlib.h>
 #include <sys/resource.h>
@@ -34,10 +33,10 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 #include "readers.hpp"
+#include "runtime_library.hpp"
 #include "text_fields.hpp"
 
 namespace bcg::acquisition::detail {
@@ -78,22 +77,14 @@ struct Matio {
 const Matio& matio() {
   static const Matio library = [] {
     Matio m;
-    void* handle = ::dlopen(BCG_MATIO_LIBRARY, RTLD_NOW | RTLD_LOCAL);
-    if (!handle) {
-      const char* why = ::dlerror();
-      m.failure = why ? why : BCG_MATIO_LIBRARY " cannot be opened";
-      return m;
-    }
-    auto find = [&](auto& function, const char* name) {
-      function = reinterpret_cast<std::remove_reference_t<decltype(function)>>(::dlsym(handle, name));
-      if (!function && m.failure.empty()) m.failure = std::string(BCG_MATIO_LIBRARY " has no ") + name;
-    };
-    find(m.open, "Mat_Open");
-    find(m.close, "Mat_Close");
-    find(m.read_next_info, "Mat_VarReadNextInfo");
-    find(m.read, "Mat_VarRead");
-    find(m.free, "Mat_VarFree");
-    find(m.log_init, "Mat_LogInitFunc");
+    RuntimeLibrary so(BCG_MATIO_LIBRARY);
+    so.find(m.open, "Mat_Open");
+    so.find(m.close, "Mat_Close");
+    so.find(m.read_next_info, "Mat_VarReadNextInfo");
+    so.find(m.read, "Mat_VarRead");
+    so.find(m.free, "Mat_VarFree");
+    so.find(m.log_init, "Mat_LogInitFunc");
+    m.failure = so.failure();
     if (m.failure.empty()) m.log_init("bcg", keep_matio_message);
     return m;
   }();

@@ -14,8 +14,6 @@
 // A recording cut short is usually an interrupted copy; analysing its first
 // part as if it were the whole would be silent data loss, and the message
 // names both counts so the user can decide to repair the header knowingly.
-#include <sndfile.h>
-
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -27,13 +25,15 @@
 #include <string>
 #include <vector>
 
+#include "bcg/sound_library.hpp"
 #include "readers.hpp"
 
 namespace bcg::acquisition::detail {
 namespace {
 
 struct SndfileCloser {
-  void operator()(SNDFILE* file) const { sf_close(file); }
+  decltype(&sf_close) close;
+  void operator()(SNDFILE* file) const { close(file); }
 };
 using SndfileHandle = std::unique_ptr<SNDFILE, SndfileCloser>;
 
@@ -69,19 +69,19 @@ unsigned bytes_per_sample(int format) {
   }
 }
 
-std::string format_name(int format, int command) {
+std::string format_name(const SoundLibrary& sf, int format, int command) {
   SF_FORMAT_INFO info{};
   info.format = format;
-  if (sf_command(nullptr, command, &info, sizeof info) != 0 || !info.name) return {};
+  if (sf.command(nullptr, command, &info, sizeof info) != 0 || !info.name) return {};
   return info.name;
 }
 
 // "sound/WAV", "sound/FLAC", ...: the container's usual file extension.
-std::string format_label(int format) {
+std::string format_label(const SoundLibrary& sf, int format) {
   SF_FORMAT_INFO info{};
   info.format = format & SF_FORMAT_TYPEMASK;
   std::string extension;
-  if (sf_command(nullptr, SFC_GET_FORMAT_INFO, &info, sizeof info) == 0 && info.extension)
+  if (sf.command(nullptr, SFC_GET_FORMAT_INFO, &info, sizeof info) == 0 && info.extension)
     extension = info.extension;
   if (extension.empty()) extension = "unknown";
   std::transform(extension.begin(), extension.end(), extension.begin(),
@@ -267,9 +267,9 @@ void refuse_list_chunks_libsndfile_loops_on(ContainerBytes& file, const Containe
 
 // ISO 8601 from a Broadcast WAV origination date and time ("yyyy-mm-dd",
 // "hh:mm:ss"; EBU Tech 3285 allows '-', '_', ':', ' ' or '.' as separators).
-std::optional<std::string> broadcast_start_time(SNDFILE* file) {
+std::optional<std::string> broadcast_start_time(const SoundLibrary& sf, SNDFILE* file) {
   SF_BROADCAST_INFO bext{};
-  if (sf_command(file, SFC_GET_BROADCAST_INFO, &bext, sizeof bext) != SF_TRUE) return std::nullopt;
+  if (sf.command(file, SFC_GET_BROADCAST_INFO, &bext, sizeof bext) != SF_TRUE) return std::nullopt;
   std::string date(bext.origination_date, strnlen(bext.origination_date, sizeof bext.origination_date));
   std::string time(bext.origination_time, strnlen(bext.origination_time, sizeof bext.origination_time));
   const auto digits_at = [](const std::string& s, std::initializer_list<std::size_t> positions) {
@@ -293,24 +293,24 @@ bool starts_with_iso_date(const std::string& s) {
   return true;
 }
 
-void read_metadata(SNDFILE* file, int format, Metadata& metadata) {
+void read_metadata(const SoundLibrary& sf, SNDFILE* file, int format, Metadata& metadata) {
   static const std::pair<int, const char*> strings[] = {
       {SF_STR_TITLE, "title"},     {SF_STR_COMMENT, "comment"},   {SF_STR_DATE, "date"},
       {SF_STR_SOFTWARE, "software"}, {SF_STR_ARTIST, "artist"},   {SF_STR_COPYRIGHT, "copyright"},
       {SF_STR_ALBUM, "album"},     {SF_STR_LICENSE, "license"},   {SF_STR_GENRE, "genre"},
       {SF_STR_TRACKNUMBER, "tracknumber"}};
   for (const auto& [type, key] : strings)
-    if (const char* value = sf_get_string(file, type); value && *value) metadata.other[key] = value;
+    if (const char* value = sf.get_string(file, type); value && *value) metadata.other[key] = value;
 
-  if (auto start = broadcast_start_time(file))
+  if (auto start = broadcast_start_time(sf, file))
     metadata.start_time = *start;
   else if (auto date = metadata.other.find("date");
            date != metadata.other.end() && starts_with_iso_date(date->second))
     metadata.start_time = date->second;
 
-  if (auto container = format_name(format & SF_FORMAT_TYPEMASK, SFC_GET_FORMAT_INFO); !container.empty())
+  if (auto container = format_name(sf, format & SF_FORMAT_TYPEMASK, SFC_GET_FORMAT_INFO); !container.empty())
     metadata.other["container"] = container;
-  if (auto encoding = format_name(format & SF_FORMAT_SUBMASK, SFC_GET_FORMAT_INFO); !encoding.empty())
+  if (auto encoding = format_name(sf, format & SF_FORMAT_SUBMASK, SFC_GET_FORMAT_INFO); !encoding.empty())
     metadata.other["encoding"] = encoding;
   if (is_integer_encoding(format))
     metadata.other["sample_scale"] = "integer codes divided by full scale: samples in [-1, 1)";
@@ -368,10 +368,11 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
   const Container container = top_level_chunks(bytes, file_size);
   refuse_list_chunks_libsndfile_loops_on(bytes, container, path, file_size);
 
+  const SoundLibrary& sf = sound_library(path.string());
   SF_INFO info{};
-  SndfileHandle file(sf_open(path.c_str(), SFM_READ, &info));
+  SndfileHandle file(sf.open(path.c_str(), SFM_READ, &info), SndfileCloser{sf.close});
   if (!file)
-    fail_data(path.string(), std::string("a file libsndfile cannot read as sound (") + sf_strerror(nullptr) + ")",
+    fail_data(path.string(), std::string("a file libsndfile cannot read as sound (") + sf.strerror(nullptr) + ")",
               "a WAV, FLAC or other sound file, or a CSV, LabChart, MAT or EDF recording");
   if (info.channels <= 0 || info.samplerate <= 0)
     fail_data(path.string(),
@@ -399,7 +400,7 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
   const std::uint64_t reserve_frames = std::min(claimed_frames, frames_file_can_hold);
 
   Recording recording;
-  recording.format = format_label(info.format);
+  recording.format = format_label(sf, info.format);
   recording.channels.resize(channels);
   for (std::size_t c = 0; c < channels; ++c) {
     auto& channel = recording.channels[c];
@@ -430,9 +431,9 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
   // Float files are read as stored and widened here, exactly as libsndfile
   // would, without its pass through a double buffer.
   const std::size_t frames_read = (info.format & SF_FORMAT_SUBMASK) == SF_FORMAT_FLOAT
-                                      ? decode_frames<float>(file.get(), sf_readf_float, channels, kept, path)
-                                      : decode_frames<double>(file.get(), sf_readf_double, channels, kept, path);
-  const int error = sf_error(file.get());
+                                      ? decode_frames<float>(file.get(), sf.readf_float, channels, kept, path)
+                                      : decode_frames<double>(file.get(), sf.readf_double, channels, kept, path);
+  const int error = sf.error(file.get());
 
   const bool data_cut_short = claim && claim->offset + claim->bytes > file_size;
   if (frames_read < claimed_frames || data_cut_short) {
@@ -441,16 +442,16 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
                  ? ", while its header claims " + frames_text(claimed_frames)
                  : ", while its header claims " + std::to_string(claim->bytes) + " data bytes from byte " +
                        std::to_string(claim->offset);
-    if (error != SF_ERR_NO_ERROR) found += std::string(" (libsndfile: ") + sf_error_number(error) + ")";
+    if (error != SF_ERR_NO_ERROR) found += std::string(" (libsndfile: ") + sf.error_number(error) + ")";
     fail_data(path.string(), found,
               "a complete file: this one is cut short (an interrupted copy or recording?)");
   }
   if (error != SF_ERR_NO_ERROR)
     fail_data(path.string() + " (after frame " + std::to_string(frames_read) + ")",
-              std::string("a decoding error: ") + sf_error_number(error), "a readable sound file");
+              std::string("a decoding error: ") + sf.error_number(error), "a readable sound file");
   if (frames_read == 0) fail_data(path.string(), "a sound file with no frames", "at least one sample");
 
-  read_metadata(file.get(), info.format, recording.metadata);
+  read_metadata(sf, file.get(), info.format, recording.metadata);
   return recording;
 }
 
