@@ -41,10 +41,15 @@ std::string file_sha256(const std::filesystem::path& path) {
   return hex_digest(context);
 }
 
-std::string detail::bytes_sha256(std::string_view bytes) {
+std::string detail::following_sha256(LoadProgress& progress) {
   sha256_ctx context;
   sha256_init(&context);
-  sha256_update(&context, bytes.size(), reinterpret_cast<const std::uint8_t*>(bytes.data()));
+  const char* data = nullptr;
+  std::size_t hashed = 0, loaded = 0;
+  while (progress.wait_beyond(hashed, data, loaded)) {
+    sha256_update(&context, loaded - hashed, reinterpret_cast<const std::uint8_t*>(data + hashed));
+    hashed = loaded;
+  }
   return hex_digest(context);
 }
 

@@ -69,7 +69,32 @@ void require_memory(std::uint64_t bytes, const std::string& where, const std::st
             "a recording that fits in memory (split it into shorter files, or raise ulimit -v)");
 }
 
-FileBytes load_file(const std::filesystem::path& path) {
+void LoadProgress::publish(const char* data, std::size_t bytes) {
+  {
+    std::lock_guard lock(mutex_);
+    data_ = data;
+    bytes_ = bytes;
+  }
+  changed_.notify_all();
+}
+
+void LoadProgress::finish() {
+  {
+    std::lock_guard lock(mutex_);
+    finished_ = true;
+  }
+  changed_.notify_all();
+}
+
+bool LoadProgress::wait_beyond(std::size_t seen, const char*& data, std::size_t& bytes) {
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return bytes_ > seen || finished_; });
+  data = data_;
+  bytes = bytes_;
+  return bytes_ > seen;
+}
+
+void load_file_into(const std::filesystem::path& path, FileBytes& bytes, LoadProgress* progress) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status))
@@ -78,15 +103,21 @@ FileBytes load_file(const std::filesystem::path& path) {
     fail_data(path.string(), "a directory", "a recording file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail_data(path.string(), "a file that cannot be opened for reading", "a readable recording");
-  FileBytes bytes;
+  bytes = FileBytes();
   in.seekg(0, std::ios::end);
   const auto size = in.tellg();
   if (size > 0) {
     require_memory(std::uint64_t(size), path.string(), "reading its " + std::to_string(size) + " bytes");
     bytes = FileBytes(std::size_t(size));
     in.seekg(0);
-    in.read(bytes.data(), size);
-    bytes.set_size(std::size_t(in.gcount()));  // the file may have shrunk meanwhile
+    // In parts, each told as it lands; a file that shrank meanwhile ends early.
+    constexpr std::size_t part = std::size_t(2) << 20;
+    for (std::size_t got = 0; got < std::size_t(size) && in;) {
+      in.read(bytes.data() + got, std::streamsize(std::min(part, std::size_t(size) - got)));
+      got += std::size_t(in.gcount());
+      bytes.set_size(got);
+      if (progress) progress->publish(bytes.data(), got);
+    }
   } else {
     // Not seekable (a pipe): read to the end, checking the memory as it grows.
     in.clear();
@@ -97,9 +128,26 @@ FileBytes load_file(const std::filesystem::path& path) {
       in.read(bytes.data() + got, std::streamsize(chunk));
       got += std::size_t(in.gcount());
     }
+    if (progress) progress->publish(bytes.data(), bytes.size());  // the buffer moved as it grew
   }
   if (bytes.size() == 0) fail_data(path.string(), "an empty file", "a recording");
+}
+
+FileBytes load_file(const std::filesystem::path& path) {
+  FileBytes bytes;
+  load_file_into(path, bytes, nullptr);
   return bytes;
+}
+
+LoadedText::LoadedText(const std::filesystem::path& path, bool checksum) {
+  if (checksum) checksum_ = std::async(std::launch::async, [this] { return following_sha256(progress_); });
+  try {
+    load_file_into(path, bytes_, checksum ? &progress_ : nullptr);
+  } catch (...) {
+    progress_.finish();  // the follower stops, and checksum_ waits for it before the bytes go
+    throw;
+  }
+  progress_.finish();
 }
 
 double median_step(const std::vector<double>& t) {

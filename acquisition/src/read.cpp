@@ -101,7 +101,7 @@ Recording read(const std::filesystem::path& path, const ReadOptions& options) {
   std::optional<detail::LoadedText> text;
   if (!std::filesystem::is_regular_file(path, ec) && std::filesystem::exists(path, ec) &&
       !std::filesystem::is_directory(path, ec))
-    text.emplace(detail::load_file(path));
+    text.emplace(path, options.checksum);
   const std::string head = text ? std::string(text->view().substr(0, 4096)) : first_bytes(path, 4096);
   // load_file gives the clear message for a missing, empty or unreadable file.
   if (head.empty()) (void)detail::load_file(path);
@@ -113,8 +113,7 @@ Recording read(const std::filesystem::path& path, const ReadOptions& options) {
               "a regular file: only CSV and LabChart text recordings can be read from a pipe");
   std::future<std::string> file_checksum;
   if (is_text) {
-    if (!text) text.emplace(detail::load_file(path));
-    if (options.checksum) text->start_checksum();
+    if (!text) text.emplace(path, options.checksum);
   } else if (options.checksum) {
     file_checksum = std::async(std::launch::async, [&path] { return file_sha256(path); });
   }

@@ -1,10 +1,12 @@
 // The readers behind acquisition::read, and what they share. Internal.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -90,29 +92,50 @@ class FileBytes {
   std::size_t size_ = 0, capacity_ = 0;
 };
 
+/// A file's bytes as they are loaded, for a thread that follows the load.
+class LoadProgress {
+ public:
+  /// The first `bytes` at `data` are loaded; `data` stays where it is from then on.
+  void publish(const char* data, std::size_t bytes);
+  /// No more bytes will come (the load is done, or failed).
+  void finish();
+  /// Waits until more than `seen` bytes are loaded, or the load is finished;
+  /// then gives what is loaded, and false if that is no more than `seen`.
+  bool wait_beyond(std::size_t seen, const char*& data, std::size_t& bytes);
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  const char* data_ = nullptr;
+  std::size_t bytes_ = 0;
+  bool finished_ = false;
+};
+
 /// The whole file as bytes. Throws for a missing, unreadable or empty file, a
 /// directory, or a file larger than the memory this process may use.
 FileBytes load_file(const std::filesystem::path& path);
+/// The same into `bytes`, telling `progress` (when given) of each part as it
+/// lands: every 2 MiB of a regular file, all at once from a pipe.
+void load_file_into(const std::filesystem::path& path, FileBytes& bytes, LoadProgress* progress);
 
-/// The SHA-256 of `bytes`, as file_sha256 gives it.
-std::string bytes_sha256(std::string_view bytes);
+/// The SHA-256 of the bytes `progress` gives, hashed as they are loaded, in
+/// the form file_sha256 gives.
+std::string following_sha256(LoadProgress& progress);
 
-/// A text recording's bytes, read once (a pipe cannot be read again), with
-/// their SHA-256 computed on a second thread meanwhile when asked.
+/// A text recording's bytes, read once (a pipe cannot be read again).
 class LoadedText {
  public:
-  explicit LoadedText(FileBytes bytes) : bytes_(std::move(bytes)) {}
+  /// Loads `path` whole; with `checksum`, a second thread hashes each part of
+  /// it as it lands, so that most of the hashing is done by the end of the load.
+  LoadedText(const std::filesystem::path& path, bool checksum);
   std::string_view view() const { return bytes_.view(); }
-  void start_checksum() {
-    checksum_ = std::async(std::launch::async, [text = view()] { return bytes_sha256(text); });
-  }
   /// Frees the bytes, once their checksum (if started) is done: the reader's
   /// later steps then tend to get their pages again rather than new ones.
   void release() {
     finish_checksum();
     bytes_ = FileBytes();
   }
-  /// The checksum, or "" if none was started.
+  /// The checksum, or "" if none was asked for.
   std::string checksum() {
     finish_checksum();
     return digest_;
@@ -123,7 +146,8 @@ class LoadedText {
     if (checksum_.valid()) digest_ = checksum_.get();
   }
   FileBytes bytes_;
-  std::future<std::string> checksum_;  // after bytes_: destroyed first, so it never outlives them
+  LoadProgress progress_;
+  std::future<std::string> checksum_;  // after bytes_ and progress_: destroyed first, never outliving them
   std::string digest_;
 };
 

@@ -99,8 +99,9 @@ struct ReadOptions {
   /// name no channel answers to is Recording::channel()'s usage Error.
   std::vector<std::string> only_channels;
   /// Recording::sha256 as well, of the very bytes read: for a text file (or
-  /// a pipe) from memory on a second thread, for another from the file
-  /// alongside the reading.
+  /// a pipe) from memory, on a second thread that hashes each part of the
+  /// file as it is loaded; for another format from the file alongside the
+  /// reading.
   bool checksum = false;
 };
 
