@@ -16,6 +16,6 @@ void add_circuit_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(42, add_circuit_command);
+BCG_COMMAND(42, "circuit", add_circuit_command);
 
 }  // namespace bcg::tools

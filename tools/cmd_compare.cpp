@@ -75,6 +75,6 @@ void add_compare_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(60, add_compare_command);
+BCG_COMMAND(60, "compare", add_compare_command);
 
 }  // namespace bcg::tools

@@ -83,6 +83,6 @@ void add_filter_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(25, add_filter_command);
+BCG_COMMAND(25, "filter", add_filter_command);
 
 }  // namespace bcg::tools

@@ -71,6 +71,6 @@ void add_info_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(10, add_info_command);
+BCG_COMMAND(10, "info", add_info_command);
 
 }  // namespace bcg::tools

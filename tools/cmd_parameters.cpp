@@ -46,6 +46,6 @@ void add_parameters_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(41, add_parameters_command);
+BCG_COMMAND(41, "parameters", add_parameters_command);
 
 }  // namespace bcg::tools

@@ -50,6 +50,6 @@ void add_process_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(30, add_process_command);
+BCG_COMMAND(30, "process", add_process_command);
 
 }  // namespace bcg::tools

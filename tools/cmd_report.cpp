@@ -109,6 +109,6 @@ void add_report_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(70, add_report_command);
+BCG_COMMAND(70, "report", add_report_command);
 
 }  // namespace bcg::tools

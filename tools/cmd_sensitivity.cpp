@@ -285,6 +285,6 @@ void add_sensitivity_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(46, add_sensitivity_command);
+BCG_COMMAND(46, "sensitivity", add_sensitivity_command);
 
 }  // namespace bcg::tools

@@ -67,6 +67,6 @@ void add_simulate_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(40, add_simulate_command);
+BCG_COMMAND(40, "simulate", add_simulate_command);
 
 }  // namespace bcg::tools

@@ -137,6 +137,6 @@ void add_sweep_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(43, add_sweep_command);
+BCG_COMMAND(43, "sweep", add_sweep_command);
 
 }  // namespace bcg::tools

@@ -243,6 +243,6 @@ void add_synth_command(CLI::App& root) {
 
 }  // namespace
 
-BCG_COMMAND(60, add_synth_command);
+BCG_COMMAND(60, "synth", add_synth_command);
 
 }  // namespace bcg::tools

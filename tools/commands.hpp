@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -16,15 +17,18 @@ namespace bcg::tools {
 /// Adds one subcommand (with its options and callback) to the root app.
 using CommandAdder = void (*)(CLI::App& root);
 
-/// Records a subcommand; `rank` orders them in --help. Use BCG_COMMAND.
-bool register_command(int rank, CommandAdder adder);
+/// Records the subcommand `name`; `rank` orders them in --help. Use BCG_COMMAND.
+bool register_command(int rank, const char* name, CommandAdder adder);
 
-/// Adds every registered subcommand to `root`.
-void add_registered_commands(CLI::App& root);
+/// Adds the subcommand named `asked` alone when there is one: setting up the
+/// options of all of them took a command about 0.7 ms. Otherwise (help, a
+/// mistyped name) adds every registered subcommand, in rank order.
+void add_registered_commands(CLI::App& root, std::string_view asked);
 
-/// In a tools/cmd_*.cpp file: BCG_COMMAND(10, add_info_command);
-#define BCG_COMMAND(rank, adder) \
-  [[maybe_unused]] static const bool bcg_registered_##adder = ::bcg::tools::register_command(rank, adder)
+/// In a tools/cmd_*.cpp file: BCG_COMMAND(10, "info", add_info_command);
+/// `name` is the one the adder gives its subcommand.
+#define BCG_COMMAND(rank, name, adder) \
+  [[maybe_unused]] static const bool bcg_registered_##adder = ::bcg::tools::register_command(rank, name, adder)
 
 /// The command line as the user typed it (arguments joined by spaces), for provenance.
 const std::string& command_line();

@@ -16,8 +16,14 @@
 
 namespace bcg::tools {
 namespace {
-std::vector<std::pair<int, CommandAdder>>& registry() {
-  static std::vector<std::pair<int, CommandAdder>> commands;
+struct Registered {
+  int rank;
+  const char* name;
+  CommandAdder adder;
+};
+
+std::vector<Registered>& registry() {
+  static std::vector<Registered> commands;
   return commands;
 }
 
@@ -29,16 +35,17 @@ std::string& command_line_storage() {
 
 const std::string& command_line() { return command_line_storage(); }
 
-bool register_command(int rank, CommandAdder adder) {
-  registry().emplace_back(rank, adder);
+bool register_command(int rank, const char* name, CommandAdder adder) {
+  registry().push_back({rank, name, adder});
   return true;
 }
 
-void add_registered_commands(CLI::App& root) {
+void add_registered_commands(CLI::App& root, std::string_view asked) {
   auto commands = registry();
-  std::stable_sort(commands.begin(), commands.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& [rank, adder] : commands) adder(root);
+  for (const auto& command : commands)
+    if (command.name == asked) return command.adder(root);
+  std::stable_sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
+  for (const auto& command : commands) command.adder(root);
 }
 }  // namespace bcg::tools
 
@@ -54,7 +61,7 @@ int main(int argc, char** argv) {
   CLI::App app{"bcg: ballistocardiography toolkit (after Guidoboni et al. 2019)", "bcg"};
   app.set_version_flag("--version", "bcg " BCG_VERSION);
   app.require_subcommand(1);
-  bcg::tools::add_registered_commands(app);
+  bcg::tools::add_registered_commands(app, argc > 1 ? argv[1] : "");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
