@@ -28,12 +28,14 @@ struct Plans {
   std::size_t n;
   double* real = nullptr;
   fftw_complex* spectrum = nullptr;  // n / 2 + 1 bins, or n for the complex transforms
+  fftw_complex* transformed = nullptr;  // n: the complex transforms' output
   fftw_plan real_to_spectrum = nullptr, spectrum_to_real = nullptr, forward = nullptr, inverse = nullptr;
 
   explicit Plans(std::size_t length) : n(length) {
     std::lock_guard lock(planner_mutex());
     real = fftw_alloc_real(n);
     spectrum = fftw_alloc_complex(n);
+    transformed = fftw_alloc_complex(n);
   }
   Plans(const Plans&) = delete;
   Plans& operator=(const Plans&) = delete;
@@ -43,13 +45,14 @@ struct Plans {
       if (p) fftw_destroy_plan(p);
     fftw_free(real);
     fftw_free(spectrum);
+    fftw_free(transformed);
   }
 
   fftw_plan r2c() { return made(real_to_spectrum, [&] { return fftw_plan_dft_r2c_1d(int(n), real, spectrum, FFTW_ESTIMATE); }); }
   fftw_plan c2r() { return made(spectrum_to_real, [&] { return fftw_plan_dft_c2r_1d(int(n), spectrum, real, FFTW_ESTIMATE); }); }
   fftw_plan c2c(bool backward) {
     return made(backward ? inverse : forward, [&] {
-      return fftw_plan_dft_1d(int(n), spectrum, spectrum, backward ? FFTW_BACKWARD : FFTW_FORWARD, FFTW_ESTIMATE);
+      return fftw_plan_dft_1d(int(n), spectrum, transformed, backward ? FFTW_BACKWARD : FFTW_FORWARD, FFTW_ESTIMATE);
     });
   }
 
@@ -122,7 +125,7 @@ void complex_transform(std::span<std::complex<double>> data, bool inverse) {
   // std::complex<double> and fftw_complex share their layout (FFTW manual, 4.1.1).
   std::memcpy(plans.spectrum, data.data(), data.size_bytes());
   fftw_execute(plan);
-  std::memcpy(static_cast<void*>(data.data()), plans.spectrum, data.size_bytes());
+  std::memcpy(static_cast<void*>(data.data()), plans.transformed, data.size_bytes());
 }
 
 void plan_ahead(std::size_t n) {
@@ -146,9 +149,11 @@ FftwArray<std::complex<double>> fftw_complex_array(std::size_t n) {
 
 // The new-array execute function takes arrays of the plan's alignment and
 // placement (in place), which FFTW's allocation gives.
-void complex_transform_aligned(std::complex<double>* data, std::size_t n, bool inverse) {
-  auto* values = reinterpret_cast<fftw_complex*>(data);
-  fftw_execute_dft(plans_for(n).c2c(inverse), values, values);
+void complex_transform_aligned(const std::complex<double>* in, std::complex<double>* out, std::size_t n,
+                               bool inverse) {
+  // An out-of-place plan with FFTW's default flags leaves its input as it is.
+  auto* values = reinterpret_cast<fftw_complex*>(const_cast<std::complex<double>*>(in));
+  fftw_execute_dft(plans_for(n).c2c(inverse), values, reinterpret_cast<fftw_complex*>(out));
 }
 
 }  // namespace bcg::dsp::detail

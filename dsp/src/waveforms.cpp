@@ -125,6 +125,7 @@ void TwoStepFourierResampler::prepare_chirp(std::size_t length, std::size_t bins
   for (auto& v : kernel_spectrum_) v /= double(size);
   if (work_capacity_ < size) {
     work_ = fftw_complex_array(size);
+    transformed_ = fftw_complex_array(size);
     work_capacity_ = size;
   }
   chirp_length_ = length;
@@ -137,13 +138,14 @@ void TwoStepFourierResampler::spectrum_of(std::span<const double> x, std::vector
   prepare_chirp(nx, count);
   const std::size_t size = kernel_spectrum_.size();
   std::complex<double>* work = work_.get();
+  std::complex<double>* transformed = transformed_.get();
   for (std::size_t j = 0; j < nx; ++j) work[j] = x[j] * chirp_[j];
   std::fill(work + nx, work + size, 0.0);
-  complex_transform_aligned(work, size, false);
-  for (std::size_t k = 0; k < size; ++k) work[k] = times(work[k], kernel_spectrum_[k]);
-  complex_transform_aligned(work, size, true);
+  complex_transform_aligned(work, transformed, size, false);
+  for (std::size_t k = 0; k < size; ++k) work[k] = times(transformed[k], kernel_spectrum_[k]);
+  complex_transform_aligned(work, transformed, size, true);
   bins.resize(count);
-  for (std::size_t k = 0; k < count; ++k) bins[k] = times(work[k], chirp_[k]);
+  for (std::size_t k = 0; k < count; ++k) bins[k] = times(transformed[k], chirp_[k]);
   // resample_fourier's Nyquist-bin factors of both steps; the first step's
   // output is real, so its DC and (even m) Nyquist bins have no imaginary part.
   auto nyquist_factor = [&bins](std::size_t from, std::size_t to) {
@@ -165,8 +167,11 @@ void TwoStepFourierResampler::transform_back(const std::vector<std::complex<doub
   // second spectrum, times i, is added to the first: the real part of the
   // inverse is then the first signal, the imaginary part the second.
   const std::size_t n = n_;
-  if (!samples_) samples_ = fftw_complex_array(n);
-  std::complex<double>* z = samples_.get();
+  if (!samples_) {
+    spectrum_ = fftw_complex_array(n);
+    samples_ = fftw_complex_array(n);
+  }
+  std::complex<double>* z = spectrum_.get();
   std::fill(z, z + n, 0.0);
   const std::complex<double> i(0.0, 1.0);
   auto add = [&](const std::vector<std::complex<double>>& bins, std::complex<double> factor) {
@@ -182,11 +187,12 @@ void TwoStepFourierResampler::transform_back(const std::vector<std::complex<doub
   };
   add(first, 1.0);
   if (second) add(*second, i);
-  complex_transform_aligned(z, n, true);
+  std::complex<double>* samples = samples_.get();
+  complex_transform_aligned(z, samples, n, true);
   const double first_factor = first_scale / double(n), second_factor = second_scale / double(n);
-  for (std::size_t t = 0; t < n; ++t) out1[t] = z[t].real() * first_factor;
+  for (std::size_t t = 0; t < n; ++t) out1[t] = samples[t].real() * first_factor;
   if (second)
-    for (std::size_t t = 0; t < n; ++t) out2[t] = z[t].imag() * second_factor;
+    for (std::size_t t = 0; t < n; ++t) out2[t] = samples[t].imag() * second_factor;
 }
 
 void TwoStepFourierResampler::resample(std::span<const double> x, std::span<double> out) {
@@ -227,18 +233,19 @@ LagSearch::LagSearch(std::span<const double> reference, std::size_t waveform_len
   for (double v : reference) rr_ += v * v;
   size_ = lag_search_size(n);
   work_ = fftw_complex_array(size_);
+  correlation_ = fftw_complex_array(size_);
   std::complex<double>* z = work_.get();
   std::fill(z, z + size_, 0.0);
   std::copy(reference.begin(), reference.end(), z);
-  complex_transform_aligned(z, size_, false);
+  complex_transform_aligned(z, correlation_.get(), size_, false);
   reference_conjugate_.resize(size_);
-  for (std::size_t k = 0; k < size_; ++k) reference_conjugate_[k] = std::conj(z[k]);
+  for (std::size_t k = 0; k < size_; ++k) reference_conjugate_[k] = std::conj(correlation_[k]);
 }
 
 LagFit LagSearch::best_in(bool imaginary, double ww) const {
   // size_ x c[lag mod size] = size_ x sum w[n + lag] r[n]; size_ is a power of
   // two, so dividing the best by it is exact and orders the lags the same.
-  const std::complex<double>* z = work_.get();
+  const std::complex<double>* z = correlation_.get();
   LagFit best{0, -INFINITY};
   const long span_w = static_cast<long>(waveform_length_), span_r = static_cast<long>(reference_length_);
   // Negative lags sit at the end of the circular correlation; in order of lag.
@@ -272,9 +279,10 @@ std::pair<LagFit, LagFit> LagSearch::fit_pair(std::span<const double> w1, std::s
     for (std::size_t j = 0; j < w1.size(); ++j) z[j].real(w1[j]);
   if (ww2 > 0)
     for (std::size_t j = 0; j < w2.size(); ++j) z[j].imag(w2[j]);
-  complex_transform_aligned(z, size_, false);
-  for (std::size_t k = 0; k < size_; ++k) z[k] = times(z[k], reference_conjugate_[k]);
-  complex_transform_aligned(z, size_, true);
+  std::complex<double>* transformed = correlation_.get();
+  complex_transform_aligned(z, transformed, size_, false);
+  for (std::size_t k = 0; k < size_; ++k) z[k] = times(transformed[k], reference_conjugate_[k]);
+  complex_transform_aligned(z, transformed, size_, true);
   return {ww1 > 0 ? best_in(false, ww1) : LagFit{}, ww2 > 0 ? best_in(true, ww2) : LagFit{}};
 }
 

@@ -49,9 +49,10 @@ class TwoStepFourierResampler {
   std::vector<std::complex<double>> chirp_;            ///< e^{-i pi j^2 / len}
   std::vector<std::complex<double>> kernel_spectrum_;  ///< of the conjugate chirp, divided by the FFT size
   std::vector<std::complex<double>> first_bins_, second_bins_;
-  FftwArray<std::complex<double>> work_;               ///< at least kernel_spectrum_.size() values, transformed in place
+  FftwArray<std::complex<double>> work_;               ///< at least kernel_spectrum_.size() values: a transform's input
+  FftwArray<std::complex<double>> transformed_;        ///< as many: its output
   std::size_t work_capacity_ = 0;
-  FftwArray<std::complex<double>> samples_;            ///< n values: the transform back, in place
+  FftwArray<std::complex<double>> spectrum_, samples_;  ///< n values each: the transform back, from and to
 };
 
 /// Makes, on this thread, the plans that TwoStepFourierResampler(·, n) and
@@ -78,7 +79,8 @@ class LagSearch {
   std::size_t reference_length_, waveform_length_, size_ = 0;
   double rr_ = 0;
   std::vector<std::complex<double>> reference_conjugate_;  ///< size_ bins of the reference's DFT, conjugated
-  FftwArray<std::complex<double>> work_;                   ///< size_ values, transformed in place
+  FftwArray<std::complex<double>> work_;                   ///< size_ values: a transform's input
+  FftwArray<std::complex<double>> correlation_;            ///< size_ values: its output, the last one the correlation
 };
 
 }  // namespace bcg::dsp::detail
