@@ -470,6 +470,30 @@ void run_in_parallel(bool parallel, Here&& here, Beside&& beside) {
   if (failure) std::rethrow_exception(failure);
 }
 
+// The steps between the times t[from - 1], t[from], ..., t[to - 1].
+struct StepRange {
+  bool increasing = true, missing = false;
+  double shortest = INFINITY, longest = 0.0;
+  // Of these steps and then `later`'s (which start where these end).
+  StepRange and_then(const StepRange& later) const {
+    return {increasing && later.increasing, missing || later.missing, std::min(shortest, later.shortest),
+            std::max(longest, later.longest)};
+  }
+};
+
+StepRange step_range(const std::vector<double>& t, std::size_t from, std::size_t to) {
+  StepRange range;
+  if (from == 0 && to > 0) range.missing = std::isnan(t[0]);
+  for (std::size_t i = std::max<std::size_t>(from, 1); i < to; ++i) {
+    const double s = t[i] - t[i - 1];
+    range.missing |= std::isnan(t[i]);
+    range.increasing &= s > 0;
+    range.shortest = std::min(range.shortest, s);
+    range.longest = std::max(range.longest, s);
+  }
+  return range;
+}
+
 // The columns cut to the rows parsed; their memory too when the rows are
 // less than half the room (a double-spaced file), at the cost of a copy.
 void fit_columns(std::vector<std::vector<double>>& columns, std::size_t rows) {
@@ -672,16 +696,13 @@ Recording read_delimited(const std::filesystem::path& path, LoadedText& text, co
     std::vector<double> t = std::move(columns[time_column]);
     if (time_unit != 1.0)
       for (double& v : t) v *= time_unit;
-    // One pass with no branch to take: the range of the steps, and whether a time is missing.
-    bool increasing = true, missing = !t.empty() && std::isnan(t[0]);
-    double shortest = INFINITY, longest = 0.0;
-    for (std::size_t i = 1; i < t.size(); ++i) {
-      const double s = t[i] - t[i - 1];
-      missing |= std::isnan(t[i]);
-      increasing &= s > 0;
-      shortest = std::min(shortest, s);
-      longest = std::max(longest, s);
-    }
+    // One pass with no branch to take (in two halves at once where the rows
+    // were): the range of the steps, and whether a time is missing.
+    StepRange first_steps, second_steps;
+    const std::size_t middle = in_two_halves ? t.size() / 2 : t.size();
+    run_in_parallel(in_two_halves, [&] { first_steps = step_range(t, 0, middle); },
+                    [&] { second_steps = step_range(t, middle, t.size()); });
+    const auto [increasing, missing, shortest, longest] = first_steps.and_then(second_steps);
     for (std::size_t i = 0; missing && i < t.size(); ++i)
       if (std::isnan(t[i]))
         fail_data(where(path, line_of_row(i)),
