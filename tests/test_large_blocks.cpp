@@ -1,6 +1,6 @@
 // The bcg program's operator new (tools/large_blocks.cpp), linked into this
 // test program as into bcg: blocks from 512 KiB on in 2 MiB-aligned mappings,
-// released ones kept for the next block of their size, everything else with
+// released ones kept for the next block they can hold, everything else with
 // malloc; the standard's failure rules either way.
 #include <gtest/gtest.h>
 
@@ -35,6 +35,26 @@ TEST(LargeBlocks, ABigBlockStartsItsOwnHugePagesAndIsReusedOnceReleased) {
   EXPECT_EQ(again, block);
   EXPECT_EQ(again[123], 0xAB);
   delete[] again;
+}
+
+// A released block larger than the next one asked for serves it from its
+// first part, and its rest the one after: a file buffer freed after parsing
+// becomes the signals made next, its pages already touched.
+TEST(LargeBlocks, ASmallerBlockIsCutFromALargerReleasedOne) {
+  if (!BCG_LARGE_BLOCKS) GTEST_SKIP() << "a sanitizer build: its own allocator serves operator new";
+  // 30 and 8 MiB mapped: larger than what the test above leaves kept.
+  constexpr std::size_t text_bytes = 30'000'000, channel_bytes = 7'000'000;
+  auto* text = new unsigned char[text_bytes];
+  text[4 * huge_page + 123] = 0xCD;
+  const auto text_at = reinterpret_cast<std::uintptr_t>(text);
+  delete[] text;
+  auto* first = new unsigned char[channel_bytes];
+  auto* second = new unsigned char[channel_bytes];
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(first), text_at);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(second), text_at + 4 * huge_page);
+  EXPECT_EQ(second[123], 0xCD);
+  delete[] second;
+  delete[] first;
 }
 
 TEST(LargeBlocks, ThreadsAllocatingAndReleasingMixedSizesKeepTheirContents) {

@@ -57,17 +57,26 @@ KeptMappings& kept_mappings() {
   return *kept;
 }
 
+// A kept mapping for `size` bytes: the latest of that size, else the first
+// part of the smallest larger one, whose rest stays kept (sizes are whole
+// huge pages, so the rest starts on one). A released file buffer thus
+// becomes the channels and signals made after it, with no fault at all.
 char* take_kept_mapping(std::size_t size) {
   auto& kept = kept_mappings();
   std::lock_guard lock(kept.mutex);
-  for (auto it = kept.mappings.rbegin(); it != kept.mappings.rend(); ++it)
-    if (it->first == size) {
-      char* const base = it->second;
-      kept.bytes -= size;
-      kept.mappings.erase(std::next(it).base());
-      return base;
-    }
-  return nullptr;
+  auto best = kept.mappings.end();
+  for (auto it = kept.mappings.begin(); it != kept.mappings.end(); ++it)
+    if (it->first >= size && (best == kept.mappings.end() || it->first <= best->first)) best = it;
+  if (best == kept.mappings.end()) return nullptr;
+  char* const base = best->second;
+  kept.bytes -= size;
+  if (best->first == size) {
+    kept.mappings.erase(best);
+  } else {
+    best->first -= size;
+    best->second += size;
+  }
+  return base;
 }
 
 void keep_or_unmap(char* base, std::size_t size) {

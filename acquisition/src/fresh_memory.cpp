@@ -43,29 +43,16 @@ void prepare_fresh_memory(void* data, std::size_t bytes) {
 }
 
 void* allocate_huge_pages(std::size_t bytes) {
-  if (bytes < mapped_from) return ::operator new(bytes ? bytes : 1);
-  // Mapped whole and aligned to a huge page, so that every 2 MiB of it can
-  // be one page, and given back to the system as soon as it is released.
-  // No prefaulting: a pipe's buffer grows ahead of what is read into it.
-  const std::size_t rounded = (bytes + huge_page - 1) & ~(huge_page - 1);
-  void* mapped = ::mmap(nullptr, rounded + huge_page, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-  if (mapped == MAP_FAILED) throw std::bad_alloc();
-  auto* start = static_cast<char*>(mapped);
-  const auto misalignment = reinterpret_cast<std::uintptr_t>(start) & (huge_page - 1);
-  const std::size_t head = misalignment ? huge_page - misalignment : 0;
-  if (head) ::munmap(start, head);
-  if (huge_page - head) ::munmap(start + head + rounded, huge_page - head);
-  advise_huge_pages(start + head, rounded);
-  return start + head;
+  // From operator new, so that a program that maps its large blocks itself
+  // (bcg does) can give these pages to its next blocks once they are
+  // released, with no fault and no zeroing. No prefaulting: a pipe's buffer
+  // grows ahead of what is read into it.
+  void* data = ::operator new(bytes ? bytes : 1);
+  if (bytes >= mapped_from) advise_huge_pages(data, bytes);
+  return data;
 }
 
-void release_huge_pages(void* data, std::size_t bytes) {
-  if (!data) return;
-  if (bytes < mapped_from)
-    ::operator delete(data);
-  else
-    ::munmap(data, (bytes + huge_page - 1) & ~(huge_page - 1));
-}
+void release_huge_pages(void* data, std::size_t) { ::operator delete(data); }
 
 FileBytes::FileBytes(std::size_t capacity)
     : data_(static_cast<char*>(allocate_huge_pages(capacity)), Release{capacity}), capacity_(capacity) {}

@@ -49,10 +49,10 @@ void prepare_fresh_memory(std::vector<double, Allocator>& samples) {
   prepare_fresh_memory(samples.data(), samples.capacity() * sizeof(double));
 }
 
-/// `bytes` of memory that the heap does not keep after use: from 1 MiB on,
-/// a mapping of its own aligned to 2 MiB and advised for huge pages, so that
-/// its first touch costs a fault per 2 MiB rather than per 4 KiB. Throws
-/// std::bad_alloc. Give it back with release_huge_pages and the same size.
+/// `bytes` of memory from operator new, from 1 MiB on advised for huge pages
+/// where they fit, so that its first touch costs a fault per 2 MiB rather
+/// than per 4 KiB. Throws std::bad_alloc. Give it back with
+/// release_huge_pages and the same size.
 void* allocate_huge_pages(std::size_t bytes);
 void release_huge_pages(void* data, std::size_t bytes);
 
