@@ -279,6 +279,16 @@ class RowLines {
     }
     ++count_;
   }
+  // The consecutive lines first, first + 1, ..., first + count - 1.
+  void add_consecutive(std::size_t first, std::size_t count) {
+    if (count == 0) return;
+    if (consecutive() && (count_ == 0 || first == first_ + count_)) {
+      if (count_ == 0) first_ = first;
+      count_ += count;
+      return;
+    }
+    for (std::size_t i = 0; i < count; ++i) add(first + i);
+  }
   // The lines of `part`, counted from `line_offset`, after these.
   void add(const RowLines& part, std::size_t line_offset) {
     if (part.consecutive() && consecutive() && (count_ == 0 || line_offset + part.first_ == first_ + count_)) {
@@ -411,7 +421,8 @@ class RowParser {
     }();
     // The rows read here are consecutive lines.
     const std::size_t parsed = row - rows_;
-    for (std::size_t i = 0; i < parsed; ++i) note_line(first_line + i);
+    lines_.add_consecutive(first_line, parsed);
+    rows_ += parsed;
     p = row_start;
     return parsed;
   }
