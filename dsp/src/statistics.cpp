@@ -98,10 +98,12 @@ bool key_histogram(std::size_t n, Value value, std::vector<std::uint32_t>& count
     if (std::isnan(v)) return false;
     ++lane_counts[order_key(v) >> key_bucket_shift];
   }
-  counts.resize(key_buckets);
+  // Summed into the first lane's, which becomes `counts`: no second buffer
+  // of fresh pages to fault in.
   for (std::size_t b = 0; b < key_buckets; ++b)
-    counts[b] = lane_counts[b] + lane_counts[key_buckets + b] + lane_counts[2 * key_buckets + b] +
-                lane_counts[3 * key_buckets + b];
+    lane_counts[b] += lane_counts[key_buckets + b] + lane_counts[2 * key_buckets + b] + lane_counts[3 * key_buckets + b];
+  lane_counts.resize(key_buckets);
+  counts = std::move(lane_counts);
   return true;
 }
 
