@@ -126,7 +126,7 @@ std::string following_sha256(LoadProgress& progress);
 class LoadedText {
  public:
   /// Loads `path` whole; with `checksum`, a second thread hashes each part of
-  /// it as it lands, so that most of the hashing is done by the end of the load.
+  /// it as it lands, on the core the load leaves idle.
   LoadedText(const std::filesystem::path& path, bool checksum);
   std::string_view view() const { return bytes_.view(); }
   /// Frees the bytes, once their checksum (if started) is done: the reader's

@@ -148,7 +148,7 @@ FftwArray<std::complex<double>> fftw_complex_array(std::size_t n) {
 }
 
 // The new-array execute function takes arrays of the plan's alignment and
-// placement (in place), which FFTW's allocation gives.
+// placement (out of place: two arrays), which FFTW's allocation gives.
 void complex_transform_aligned(const std::complex<double>* in, std::complex<double>* out, std::size_t n,
                                bool inverse) {
   // An out-of-place plan with FFTW's default flags leaves its input as it is.
