@@ -4,7 +4,9 @@
 # need no `bcg` executable.
 add_library(bcg_fuzz_entry_points STATIC entry_points.cpp)
 target_include_directories(bcg_fuzz_entry_points PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(bcg_fuzz_entry_points PUBLIC bcg_tool_parts)
+# libsndfile itself too: the sound harness writes its input as a WAV file
+# (bcg opens the library only at run time).
+target_link_libraries(bcg_fuzz_entry_points PUBLIC bcg_tool_parts PkgConfig::SNDFILE)
 
 if(NOT BCG_BUILD_FUZZERS)
   return()
