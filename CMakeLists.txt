@@ -49,7 +49,8 @@ find_package(tomlplusplus REQUIRED)
 get_target_property(BCG_TOML_INCLUDE_DIRS tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
 add_library(bcg_toml INTERFACE)
 target_include_directories(bcg_toml INTERFACE ${BCG_TOML_INCLUDE_DIRS})
-target_compile_definitions(bcg_toml INTERFACE TOML_HEADER_ONLY=0)
+target_compile_definitions(bcg_toml INTERFACE TOML_HEADER_ONLY=0
+  TOML_CONFIG_HEADER="${CMAKE_CURRENT_SOURCE_DIR}/model/src/toml_config.hpp")
 find_package(nlohmann_json 3 REQUIRED)
 # SHA-256 of inputs, for provenance: Nettle, linked statically when its
 # archive is there (a shared libcrypto cost every command 6 ms of start-up).
