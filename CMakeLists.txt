@@ -51,6 +51,14 @@ add_library(bcg_toml INTERFACE)
 target_include_directories(bcg_toml INTERFACE ${BCG_TOML_INCLUDE_DIRS})
 target_compile_definitions(bcg_toml INTERFACE TOML_HEADER_ONLY=0
   TOML_CONFIG_HEADER="${CMAKE_CURRENT_SOURCE_DIR}/model/src/toml_config.hpp")
+if((BCG_SANITIZE OR BCG_BUILD_FUZZERS) AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # toml++ 3.3 reaches __builtin_unreachable on some non-ASCII input (its
+  # issues 190 and 295, fixed upstream by pull request 305), as Debian's
+  # build of it does. UBSan leaves toml++'s code alone, as it did when that
+  # was a shared library; AddressSanitizer still checks it.
+  target_compile_options(bcg_toml INTERFACE
+    -fsanitize-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/model/src/toml_ubsan_ignorelist.txt)
+endif()
 find_package(nlohmann_json 3 REQUIRED)
 # SHA-256 of inputs, for provenance: Nettle, linked statically when its
 # archive is there (a shared libcrypto cost every command 6 ms of start-up).
