@@ -82,18 +82,13 @@ std::string lowercase_extension(const fs::path& path) {
   return ext;
 }
 
-struct SndfileCloser {
-  decltype(&sf_close) close;
-  void operator()(SNDFILE* file) const { close(file); }
-};
-
 void write_sound(const fs::path& path, const SynthRecording& rec, bool flac) {
   SF_INFO info{};
   info.samplerate = int(SynthFacts::rate_hz);
   info.channels = int(rec.channels.size());
   info.format = flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAV | SF_FORMAT_FLOAT);
   const acquisition::SoundLibrary& sf = acquisition::sound_library(path.string());
-  std::unique_ptr<SNDFILE, SndfileCloser> file(sf.open(path.c_str(), SFM_WRITE, &info), SndfileCloser{sf.close});
+  acquisition::SoundFile file = sf.open_file(path.c_str(), SFM_WRITE, &info);
   if (!file) fail_data(path.string(), std::string("a file that cannot be written (") + sf.strerror(nullptr) + ")",
                        "a writable place for --out");
   // A PEAK chunk carries the time of writing; without it the bytes depend on the seed only.

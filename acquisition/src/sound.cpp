@@ -31,12 +31,6 @@
 namespace bcg::acquisition::detail {
 namespace {
 
-struct SndfileCloser {
-  decltype(&sf_close) close;
-  void operator()(SNDFILE* file) const { close(file); }
-};
-using SndfileHandle = std::unique_ptr<SNDFILE, SndfileCloser>;
-
 // Encodings whose samples are integer codes, normalised by libsndfile to [-1, 1).
 bool is_integer_encoding(int format) {
   switch (format & SF_FORMAT_SUBMASK) {
@@ -370,7 +364,7 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
 
   const SoundLibrary& sf = sound_library(path.string());
   SF_INFO info{};
-  SndfileHandle file(sf.open(path.c_str(), SFM_READ, &info), SndfileCloser{sf.close});
+  SoundFile file = sf.open_file(path.c_str(), SFM_READ, &info);
   if (!file)
     fail_data(path.string(), std::string("a file libsndfile cannot read as sound (") + sf.strerror(nullptr) + ")",
               "a WAV, FLAC or other sound file, or a CSV, LabChart, MAT or EDF recording");

@@ -7,9 +7,17 @@
 
 #include <sndfile.h>
 
+#include <memory>
 #include <string>
 
 namespace bcg::acquisition {
+
+/// A sound file open through SoundLibrary, closed with its sf_close.
+struct SoundFileCloser {
+  decltype(&sf_close) close;
+  void operator()(SNDFILE* file) const { close(file); }
+};
+using SoundFile = std::unique_ptr<SNDFILE, SoundFileCloser>;
 
 /// The libsndfile functions bcg calls.
 struct SoundLibrary {
@@ -25,6 +33,11 @@ struct SoundLibrary {
   decltype(&sf_readf_double) readf_double = nullptr;
   decltype(&sf_writef_float) writef_float = nullptr;
   decltype(&sf_writef_int) writef_int = nullptr;
+
+  /// sf_open, its result closed when it goes; empty when libsndfile refused.
+  SoundFile open_file(const char* path, int mode, SF_INFO* info) const {
+    return SoundFile(open(path, mode, info), SoundFileCloser{close});
+  }
 };
 
 /// libsndfile, loaded on the first call. Throws bcg::Error naming `path`
