@@ -1,12 +1,19 @@
 // The bcg program's operator new (tools/large_blocks.cpp), linked into this
 // test program as into bcg: blocks from 512 KiB on in 2 MiB-aligned mappings,
 // released ones kept for the next block they can hold, everything else with
-// malloc; the standard's failure rules either way.
+// malloc; the standard's failure rules either way. And malloc's heap moved
+// onto huge pages, shared by the threads of the commands that read.
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <new>
+#include <sstream>
+#include <string>
 #include <random>
 #include <thread>
 #include <vector>
@@ -18,6 +25,29 @@ namespace {
 constexpr std::uintptr_t huge_page = std::uintptr_t(2) << 20;
 
 std::uintptr_t offset_in_huge_page(const void* p) { return reinterpret_cast<std::uintptr_t>(p) & (huge_page - 1); }
+
+// The path ("[heap]", a file, or empty) and VmFlags ("rd wr mr ...") of the
+// mapping that holds `address`, from /proc/self/smaps; empty flags if none.
+std::pair<std::string, std::string> mapping_holding(const void* address) {
+  const auto at = reinterpret_cast<std::uintptr_t>(address);
+  std::ifstream smaps("/proc/self/smaps");
+  bool inside = false;
+  std::string path;
+  for (std::string line; std::getline(smaps, line);) {
+    std::uintptr_t start = 0, end = 0;
+    char dash = 0;
+    std::istringstream fields(line);
+    if (line.rfind("VmFlags:", 0) == 0) {
+      if (inside) return {path, line.substr(8)};
+    } else if (fields >> std::hex >> start >> dash >> end && dash == '-') {
+      inside = start <= at && at < end;
+      std::string perms, offset, device, inode;
+      path.clear();
+      fields >> perms >> offset >> device >> inode >> path;
+    }
+  }
+  return {};
+}
 
 }  // namespace
 
@@ -116,4 +146,35 @@ TEST(LargeBlocks, AnImpossibleSizeFailsAsTheStandardSays) {
   EXPECT_THROW(::operator delete(::operator new(impossible)), std::bad_alloc);
   EXPECT_EQ(handler_calls, 1);
   ::operator delete(nullptr);  // no effect
+}
+
+namespace {
+// As bcg's main and its commands that read set the heap up: whether a block
+// of this thread and one of a thread started after lie in the heap, in its
+// part advised for huge pages ("hg"). A thread's own arena would be a
+// mapping of its own.
+bool heap_shared_and_advised() {
+  bcg::tools::small_blocks_on_huge_pages();
+  bcg::tools::share_heap_between_threads();
+  // Larger than any block the test program freed before: from the heap's top.
+  constexpr std::size_t bytes = 300 << 10;
+  void* volatile here = std::malloc(bytes);
+  void* volatile there = nullptr;
+  std::thread([&] { there = std::malloc(bytes); }).join();
+  const auto here_mapping = mapping_holding(here), there_mapping = mapping_holding(there);
+  std::fprintf(stderr, "this thread's block: '%s' [%s]; a later thread's: '%s' [%s]\n", here_mapping.first.c_str(),
+               here_mapping.second.c_str(), there_mapping.first.c_str(), there_mapping.second.c_str());
+  for (const auto& [path, flags] : {here_mapping, there_mapping})
+    if (path != "[heap]" || (flags + " ").find(" hg ") == std::string::npos) return false;
+  return true;
+}
+}  // namespace
+
+// In a child process of its own: the heap is the process's.
+TEST(SmallBlocks, TheHeapIsAdvisedForHugePagesAndSharedByLaterThreads) {
+  if (!BCG_LARGE_BLOCKS) GTEST_SKIP() << "a sanitizer build: its own allocator serves malloc";
+  if (!std::filesystem::exists("/sys/kernel/mm/transparent_hugepage/enabled"))
+    GTEST_SKIP() << "a kernel without transparent huge pages";
+  GTEST_FLAG_SET(death_test_style, "threadsafe");  // a fresh process, its heap untouched by earlier tests
+  EXPECT_EXIT(std::_Exit(heap_shared_and_advised() ? 0 : 1), ::testing::ExitedWithCode(0), "");
 }

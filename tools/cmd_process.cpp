@@ -5,6 +5,7 @@
 
 #include "bcg/dsp.hpp"
 #include "commands.hpp"
+#include "large_blocks.hpp"
 #include "output_dir.hpp"
 #include "process_run.hpp"
 
@@ -20,6 +21,7 @@ struct ProcessArgs {
 };
 
 void run_process(const ProcessArgs& args) {
+  share_heap_between_threads();  // the reader's and the pipeline's threads
   DspSettings settings;
   const dsp::PipelineConfig config = args.pipeline.pipeline_config(settings);
   const std::filesystem::path input = args.file;

@@ -9,6 +9,7 @@
 #include "bcg/compare/sources.hpp"
 #include "commands.hpp"
 #include "comparison.hpp"
+#include "large_blocks.hpp"
 #include "model_options.hpp"
 #include "output_dir.hpp"
 #include "process_run.hpp"
@@ -42,6 +43,7 @@ double subject_mass(const ReportArgs& args, const acquisition::Recording& record
 }
 
 void run_report(ReportArgs args) {
+  share_heap_between_threads();  // the reader's and the pipeline's threads
   for (const auto& assignment : args.sets)
     (assignment.rfind("dsp.", 0) == 0 ? args.pipeline.sets : args.simulated.model.sets).push_back(assignment);
   DspSettings settings;

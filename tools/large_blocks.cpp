@@ -6,15 +6,19 @@
 // costs about 10 us: with malloc, faults were a quarter of the time of
 // `bcg process` on a 10-minute CSV. A released block is kept for the next
 // one of its size (up to a bound), as malloc keeps its heap: memory already
-// touched costs no fault at all. Smaller allocations stay with malloc.
+// touched costs no fault at all. Smaller allocations stay with malloc, whose
+// heap is moved onto huge pages too (small_blocks_on_huge_pages): before,
+// its 4 KiB faults were about 300 of the 520 of that run.
 //
 // Replaces the global operator new and delete of the program only; the
 // libraries leave allocation to whoever links them.
 #include "large_blocks.hpp"
 
 #if BCG_LARGE_BLOCKS
+#include <malloc.h>
 #include <pthread.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cstdint>
@@ -26,6 +30,8 @@
 namespace {
 
 constexpr std::size_t huge_page = std::size_t(2) << 20;
+// Linux 6.1's MADV_COLLAPSE, which glibc 2.36's headers do not name.
+constexpr int madvise_collapse = 25;
 // From here blocks are mapped on their own and kept for reuse.
 constexpr std::size_t mapped_from = std::size_t(512) << 10;
 // Released blocks kept for reuse, at most this many bytes in all.
@@ -163,7 +169,45 @@ void release(void* pointer) noexcept {
   if (pointer && !unmap_block(pointer)) std::free(pointer);
 }
 
+// Volatile: a compiler may drop a malloc whose block is never used.
+void* volatile rest_of_heap_top = nullptr;
+
 }  // namespace
+
+namespace bcg::tools {
+
+void small_blocks_on_huge_pages() {
+  constexpr std::size_t room = std::size_t(8) << 20;
+  // Blocks malloc would map on their own (from 128 KiB) stay in the heap, up
+  // to the size from which operator new maps them itself.
+  (void)::mallopt(M_MMAP_THRESHOLD, int(mapped_from));
+  // The heap grows by `room` at a time and never shrinks: a part given back
+  // and grown again would come without the advice.
+  (void)::mallopt(M_TOP_PAD, int(room));
+  (void)::mallopt(M_TRIM_THRESHOLD, INT32_MAX);
+  // What is left of the heap's top is taken, never touched nor released; the
+  // break is moved up to a huge page; the heap is grown from there.
+  const struct mallinfo2 info = ::mallinfo2();
+  if (info.keepcost > 256) rest_of_heap_top = std::malloc(info.keepcost - 128);
+  auto* const end = static_cast<char*>(::sbrk(0));
+  if (end == reinterpret_cast<char*>(-1)) return;
+  const std::size_t pad = (huge_page - (reinterpret_cast<std::uintptr_t>(end) & (huge_page - 1))) & (huge_page - 1);
+  if (pad && ::sbrk(std::intptr_t(pad)) == reinterpret_cast<void*>(-1)) return;
+  void* volatile growth = std::malloc(mapped_from / 2);  // larger than any free block at start-up
+  std::free(growth);
+  auto* const grown = static_cast<char*>(::sbrk(0));
+  char* const from = end + pad;
+  if (grown <= from) return;
+  (void)::madvise(from, std::size_t(grown - from), MADV_HUGEPAGE);
+  // Growing, malloc wrote its chunk headers into the first huge page before
+  // the advice, which made that page's table: it would fault 4 KiB at a
+  // time. It is made one huge page now (a copy of 2 MiB, once).
+  (void)::madvise(from, huge_page, madvise_collapse);
+}
+
+void share_heap_between_threads() { (void)::mallopt(M_ARENA_MAX, 1); }
+
+}  // namespace bcg::tools
 
 void* operator new(std::size_t bytes) {
   if (void* block = allocate(bytes)) return block;
@@ -184,4 +228,9 @@ void operator delete(void* pointer, std::size_t) noexcept { release(pointer); }
 void operator delete[](void* pointer, std::size_t) noexcept { release(pointer); }
 void operator delete(void* pointer, const std::nothrow_t&) noexcept { release(pointer); }
 void operator delete[](void* pointer, const std::nothrow_t&) noexcept { release(pointer); }
+#else
+namespace bcg::tools {
+void small_blocks_on_huge_pages() {}
+void share_heap_between_threads() {}
+}  // namespace bcg::tools
 #endif

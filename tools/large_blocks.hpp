@@ -16,3 +16,19 @@
 #else
 #define BCG_LARGE_BLOCKS 1
 #endif
+
+namespace bcg::tools {
+
+/// Moves malloc's heap, which serves the blocks below large_blocks.cpp's
+/// bound, onto memory advised for transparent huge pages, which the kernel
+/// then faults 2 MiB at a time. Called once, first thing in main.
+void small_blocks_on_huge_pages();
+
+/// Makes the threads started from now on allocate from that heap too,
+/// rather than each from an arena of its own, faulted 4 KiB at a time. For
+/// the commands whose threads allocate little (reading a recording, the
+/// pipeline); the model's parallel runs allocate enough to wait for a
+/// shared heap's lock (a sweep ran 20 % slower).
+void share_heap_between_threads();
+
+}  // namespace bcg::tools

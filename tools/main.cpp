@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "interrupt.hpp"
+#include "large_blocks.hpp"
 
 namespace bcg::tools {
 namespace {
@@ -50,6 +51,7 @@ void add_registered_commands(CLI::App& root, std::string_view asked) {
 }  // namespace bcg::tools
 
 int main(int argc, char** argv) {
+  bcg::tools::small_blocks_on_huge_pages();
   // Past `ulimit -f` a write fails with EFBIG, which the writers report and
   // the staging folder is removed; the default SIGXFSZ would kill us mid-write.
   std::signal(SIGXFSZ, SIG_IGN);
