@@ -10,7 +10,6 @@
 #include "commands.hpp"
 #include "comparison.hpp"
 #include "dsp_config.hpp"
-#include "large_blocks.hpp"
 #include "output_dir.hpp"
 
 namespace bcg::tools {
@@ -36,7 +35,7 @@ std::optional<double> median_beat_beside(const std::filesystem::path& template_c
 }
 
 void run_compare(const CompareArgs& args) {
-  share_heap_between_threads();  // the reader's and the pipeline's threads
+  prepare_threads_for_reading();
   const std::filesystem::path template_csv(args.template_csv);
   // The band-pass the measurement went through: the config.toml beside the
   // template when there is one (bcg process writes it), else the defaults.

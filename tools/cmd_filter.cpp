@@ -12,7 +12,6 @@
 #include "bcg/dsp/filter.hpp"
 #include "commands.hpp"
 #include "dsp_config.hpp"
-#include "large_blocks.hpp"
 
 namespace bcg::tools {
 namespace {
@@ -25,7 +24,7 @@ struct FilterArgs {
 };
 
 void run_filter(const FilterArgs& args) {
-  share_heap_between_threads();  // the reader's and the pipeline's threads
+  prepare_threads_for_reading();
   namespace fs = std::filesystem;
   dsp::PipelineConfig config;
   DspSettings settings;

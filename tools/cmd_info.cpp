@@ -6,7 +6,6 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "large_blocks.hpp"
 
 namespace bcg::tools {
 namespace {
@@ -18,7 +17,7 @@ struct InfoArgs {
 };
 
 void run_info(const InfoArgs& args) {
-  share_heap_between_threads();  // the reader's and the pipeline's threads
+  prepare_threads_for_reading();
   const auto rec = acquisition::read(args.file, args.recording.read_options());
   if (args.json) {
     nlohmann::ordered_json out;

@@ -5,7 +5,6 @@
 
 #include "bcg/dsp.hpp"
 #include "commands.hpp"
-#include "large_blocks.hpp"
 #include "output_dir.hpp"
 #include "process_run.hpp"
 
@@ -21,7 +20,7 @@ struct ProcessArgs {
 };
 
 void run_process(const ProcessArgs& args) {
-  share_heap_between_threads();  // the reader's and the pipeline's threads
+  prepare_threads_for_reading();
   DspSettings settings;
   const dsp::PipelineConfig config = args.pipeline.pipeline_config(settings);
   const std::filesystem::path input = args.file;

@@ -9,7 +9,6 @@
 #include "bcg/compare/sources.hpp"
 #include "commands.hpp"
 #include "comparison.hpp"
-#include "large_blocks.hpp"
 #include "model_options.hpp"
 #include "output_dir.hpp"
 #include "process_run.hpp"
@@ -43,7 +42,7 @@ double subject_mass(const ReportArgs& args, const acquisition::Recording& record
 }
 
 void run_report(ReportArgs args) {
-  share_heap_between_threads();  // the reader's and the pipeline's threads
+  prepare_threads_for_reading();
   for (const auto& assignment : args.sets)
     (assignment.rfind("dsp.", 0) == 0 ? args.pipeline.sets : args.simulated.model.sets).push_back(assignment);
   DspSettings settings;

@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bcg/helper_threads.hpp"
 #include "commands.hpp"
 #include "interrupt.hpp"
 #include "large_blocks.hpp"
@@ -47,6 +48,13 @@ void add_registered_commands(CLI::App& root, std::string_view asked) {
     if (command.name == asked) return command.adder(root);
   std::stable_sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
   for (const auto& command : commands) command.adder(root);
+}
+
+void prepare_threads_for_reading() {
+  share_heap_between_threads();
+  // The checksum and half of the rows at once, then the reference search
+  // and half of the beats.
+  start_helper_threads(2);
 }
 }  // namespace bcg::tools
 

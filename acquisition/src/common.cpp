@@ -140,7 +140,7 @@ FileBytes load_file(const std::filesystem::path& path) {
 }
 
 LoadedText::LoadedText(const std::filesystem::path& path, bool checksum) {
-  if (checksum) checksum_ = std::async(std::launch::async, [this] { return following_sha256(progress_); });
+  if (checksum) checksum_ = HelperTask([this] { digest_ = following_sha256(progress_); });
   try {
     load_file_into(path, bytes_, checksum ? &progress_ : nullptr);
   } catch (...) {

@@ -453,7 +453,7 @@ class RowParser {
   RowLines lines_;
 };
 
-// Runs `beside` on a second thread while `here` runs on this one, then
+// Runs `beside` on a helper thread while `here` runs on this one, then
 // rethrows what `here` threw, else what `beside` threw; one after the
 // other on this thread unless `parallel`.
 template <typename Here, typename Beside>
@@ -463,22 +463,9 @@ void run_in_parallel(bool parallel, Here&& here, Beside&& beside) {
     beside();
     return;
   }
-  std::exception_ptr failure;
-  std::thread worker([&] {
-    try {
-      beside();
-    } catch (...) {
-      failure = std::current_exception();
-    }
-  });
-  try {
-    here();
-  } catch (...) {
-    worker.join();
-    throw;
-  }
-  worker.join();
-  if (failure) std::rethrow_exception(failure);
+  HelperTask beside_task(beside);  // should `here` throw, destroying it waits for `beside`
+  here();
+  beside_task.get();
 }
 
 // The steps between the times t[from - 1], t[from], ..., t[to - 1].

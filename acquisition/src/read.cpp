@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <future>
 #include <optional>
 
 #include "readers.hpp"
@@ -111,11 +110,12 @@ Recording read(const std::filesystem::path& path, const ReadOptions& options) {
   if (text && !is_text)
     fail_data(path.string(), std::string("a ") + format_name(format) + " recording from a pipe",
               "a regular file: only CSV and LabChart text recordings can be read from a pipe");
-  std::future<std::string> file_checksum;
+  std::string file_digest;
+  HelperTask file_checksum;  // after file_digest: waited for before it goes
   if (is_text) {
     if (!text) text.emplace(path, options.checksum);
   } else if (options.checksum) {
-    file_checksum = std::async(std::launch::async, [&path] { return file_sha256(path); });
+    file_checksum = HelperTask([&path, &file_digest] { file_digest = file_sha256(path); });
   }
   Recording recording;
   switch (format) {
@@ -130,7 +130,10 @@ Recording read(const std::filesystem::path& path, const ReadOptions& options) {
     recording.sha256 = text->checksum();
     text.reset();  // the bytes are no longer needed
   }
-  if (file_checksum.valid()) recording.sha256 = file_checksum.get();
+  if (file_checksum.valid()) {
+    file_checksum.get();
+    recording.sha256 = std::move(file_digest);
+  }
   detail::apply_sidecar(recording, path, options);
   if (!options.only_channels.empty()) {
     const std::vector<bool> selected = detail::selected_channels(recording, options);

@@ -4,7 +4,6 @@
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
-#include <future>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -13,6 +12,7 @@
 #include <vector>
 
 #include "bcg/acquisition.hpp"
+#include "bcg/helper_threads.hpp"
 
 namespace bcg::acquisition::detail {
 
@@ -143,12 +143,12 @@ class LoadedText {
 
  private:
   void finish_checksum() {
-    if (checksum_.valid()) digest_ = checksum_.get();
+    if (checksum_.valid()) checksum_.get();
   }
   FileBytes bytes_;
   LoadProgress progress_;
-  std::future<std::string> checksum_;  // after bytes_ and progress_: destroyed first, never outliving them
   std::string digest_;
+  HelperTask checksum_;  // after bytes_, progress_ and digest_: destroyed first, never outliving them
 };
 
 /// The most channels a recording may have: libsndfile's own limit. A header

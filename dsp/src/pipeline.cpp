@@ -1,19 +1,16 @@
 #include <algorithm>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <exception>
 #include <functional>
-#include <future>
 #include <limits>
-#include <mutex>
 #include <numeric>
-#include <thread>
 #include <tuple>
 
 #include "bcg/dsp.hpp"
 #include "bcg/dsp/waveforms.hpp"
 #include "bcg/error.hpp"
+#include "bcg/helper_threads.hpp"
 #include "filter_internal.hpp"
 #include "memory.hpp"
 #include "peaks_internal.hpp"
@@ -57,69 +54,12 @@ void check_config(const PipelineConfig& config) {
   if (!(config.epoch_s >= 0)) fail_usage("dsp.epoch_s", format("%g", config.epoch_s), "0 (off) or a window in seconds");
 }
 
-// A thread kept for the second halves below, so that its FFTW plans (made
-// per thread, fft.cpp) outlive one call: a run makes four such calls, an
-// epoch run or a benchmark many more. One caller at a time claims it; another
-// (two pipelines at once) starts a thread of its own.
-class KeptThread {
- public:
-  // Null if no thread could be started.
-  static KeptThread* instance() {
-    static KeptThread* kept = [] {
-      try {
-        return new KeptThread;  // never destroyed: it may still wait when the program exits
-      } catch (...) {
-        return static_cast<KeptThread*>(nullptr);
-      }
-    }();
-    return kept;
-  }
-  // Starts `task` there and returns true, or returns false at once if another caller holds it.
-  bool try_start(std::function<void()> task) {
-    std::lock_guard lock(mutex_);
-    if (claimed_) return false;
-    claimed_ = true;
-    done_ = false;
-    task_ = std::move(task);
-    wake_.notify_one();
-    return true;
-  }
-  // Waits for the task started by try_start and releases the thread.
-  void finish() {
-    std::unique_lock lock(mutex_);
-    finished_.wait(lock, [this] { return done_; });
-    claimed_ = false;
-  }
-
- private:
-  KeptThread() { std::thread([this] { serve(); }).detach(); }
-  void serve() {
-    for (;;) {
-      std::function<void()> task;
-      {
-        std::unique_lock lock(mutex_);
-        wake_.wait(lock, [this] { return bool(task_); });
-        task = std::move(task_);
-        task_ = nullptr;
-      }
-      task();  // does not throw: in_two_halves catches for it
-      {
-        std::lock_guard lock(mutex_);
-        done_ = true;
-      }
-      finished_.notify_all();
-    }
-  }
-  std::mutex mutex_;
-  std::condition_variable wake_, finished_;
-  std::function<void()> task_;
-  bool claimed_ = false, done_ = true;
-};
-
-// work(from, to) over [0, count) in two halves, the second on another
-// thread. Each half makes its own resampler or lag search, and each item (a
-// pair of beats there) is computed as it would be alone, so the results do
-// not depend on the split.
+// work(from, to) over [0, count) in two halves, the second on a helper
+// thread, kept between calls with its FFTW plans (made per thread, fft.cpp):
+// a run makes five such calls, an epoch run or a benchmark many more. Each
+// half makes its own resampler or lag search, and each item (a pair of beats
+// there) is computed as it would be alone, so the results do not depend on
+// the split.
 template <class Work>
 void in_two_halves(std::size_t count, Work&& work) {
   constexpr std::size_t worth_a_thread = 32;
@@ -128,28 +68,9 @@ void in_two_halves(std::size_t count, Work&& work) {
     return;
   }
   const std::size_t half = count / 2;
-  std::exception_ptr second_error;
-  auto second_half = [&] {
-    try {
-      work(half, count);
-    } catch (...) {
-      second_error = std::current_exception();
-    }
-  };
-  if (KeptThread* kept = KeptThread::instance(); kept && kept->try_start(second_half)) {
-    try {
-      work(std::size_t{0}, half);
-    } catch (...) {
-      kept->finish();
-      throw;
-    }
-    kept->finish();
-  } else {
-    auto second = std::async(std::launch::async, second_half);
-    work(std::size_t{0}, half);  // should it throw, the future still waits for its thread
-    second.get();
-  }
-  if (second_error) std::rethrow_exception(second_error);
+  HelperTask second_half([&] { work(half, count); });  // should the first half throw, destroying it waits
+  work(std::size_t{0}, half);
+  second_half.get();
 }
 
 // The samples of one cycle of the template (step 4).
@@ -515,7 +436,8 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
     check_not_flat(reference, ref_where);
     return detail::reference_peaks_of(reference, fs, config.reference);
   };
-  auto reference_search = std::async(std::launch::async, find_peaks_of_reference);
+  std::vector<std::size_t> peaks_found;
+  HelperTask reference_search([&] { peaks_found = find_peaks_of_reference(); });
 
   auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
   fill_gaps(acc.samples, acc.clipped, acc_where);
@@ -545,7 +467,8 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
     } catch (...) {
     }
   }
-  const std::vector<std::size_t> peaks = reference_search.get();
+  reference_search.get();
+  const std::vector<std::size_t> peaks = std::move(peaks_found);
   if (config.reference.kind == ReferenceKind::peaks)
     for (std::size_t k = 0; k < peaks.size(); ++k)
       if (peaks[k] >= acc.samples.size() || (k > 0 && peaks[k] <= peaks[k - 1]))

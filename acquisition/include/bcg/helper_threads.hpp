@@ -1,0 +1,56 @@
+// Tasks run beside the calling thread on the program's kept helper threads:
+// the reader's checksum and its halves, the pipeline's reference search and
+// its halves. A helper is kept, asleep, once its task is done, for the next.
+//
+// Why kept: on the 2-core virtual machines we measured (Linux 6.18), a new
+// thread starts on its parent's core and runs there, sharing it, until the
+// scheduler moves it some milliseconds later; a two-halves step of 8 ms then
+// took 12 ms on average, the time of both halves one after the other in half
+// the runs. A sleeping thread that is woken goes to an idle core at once
+// in most runs, and, once it has run there, in nearly all.
+//
+//   std::vector<double> second;
+//   bcg::HelperTask beside([&] { second = process(second_half); });
+//   const auto first = process(first_half);  // meanwhile, on this thread
+//   beside.get();                            // waits; rethrows what the task threw
+#pragma once
+
+#include <functional>
+#include <memory>
+
+namespace bcg {
+
+namespace detail {
+struct HelperTaskState;
+}
+
+/// A task running on a helper thread. Destroying it waits for the task (and
+/// drops its exception), so the task may use what the caller's scope holds.
+class HelperTask {
+ public:
+  HelperTask() = default;
+  /// Starts task() on an idle helper thread, or on a new one, kept once the
+  /// task is done. If no thread can be started, runs it here and now.
+  explicit HelperTask(std::function<void()> task);
+  HelperTask(HelperTask&&) noexcept = default;
+  HelperTask& operator=(HelperTask&& other) noexcept;
+  HelperTask(const HelperTask&) = delete;
+  HelperTask& operator=(const HelperTask&) = delete;
+  ~HelperTask();
+
+  /// True from the start of a task until get().
+  bool valid() const { return state_ != nullptr; }
+  /// Waits for the task and rethrows what it threw.
+  void get();
+
+ private:
+  void wait() noexcept;
+  std::shared_ptr<detail::HelperTaskState> state_;
+};
+
+/// Starts helper threads now, until `count` are kept, so that the first
+/// tasks find them asleep rather than starting them. Each new helper first
+/// moves off the calling thread's core, if the process may run on another.
+void start_helper_threads(unsigned count);
+
+}  // namespace bcg
