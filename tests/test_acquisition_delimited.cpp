@@ -400,8 +400,9 @@ TEST(Delimited, ReadingLeavesTheFileAsItWas) {
   EXPECT_EQ(fs::directory_iterator(dir.path())->path().filename(), "keep.csv");  // nothing written beside it
 }
 
-// A file of more than 1 MiB of rows is parsed in two halves at once; rows,
-// values and the lines errors name must be those of one pass. The lines are
+// A file of more than 1 MiB of rows is parsed in parts of 512 KiB, two at
+// once (three parts here); rows, values and the lines errors name must be
+// those of one pass. The lines are
 // counted here as the file is written.
 class LargeCsv {
  public:
@@ -443,7 +444,7 @@ class LargeCsv {
   std::size_t line_ = 0;
 };
 
-TEST(Delimited, ALargeFileReadsInTwoHalvesAsInOnePass) {
+TEST(Delimited, ALargeFileReadsInPartsAsInOnePass) {
   ScratchDir dir;
   const LargeCsv csv;
   ASSERT_GT(csv.text_.size(), std::size_t(1) << 20);
@@ -457,10 +458,10 @@ TEST(Delimited, ALargeFileReadsInTwoHalvesAsInOnePass) {
   }
 }
 
-TEST(Delimited, ALargeFileNamesTheLineOfTheFirstBadRowInEitherHalf) {
+TEST(Delimited, ALargeFileNamesTheLineOfTheFirstBadRowInAnyPart) {
   ScratchDir dir;
   const LargeCsv csv;
-  const std::size_t early = 1234, late = LargeCsv::rows - 1234;
+  const std::size_t early = 1234, middle = LargeCsv::rows / 2, late = LargeCsv::rows - 1234;
   const auto line = [&](std::size_t row) { return "big.csv:" + std::to_string(csv.row_line_[row]) + ":"; };
   struct Case {
     std::string text;
@@ -473,8 +474,10 @@ TEST(Delimited, ALargeFileNamesTheLineOfTheFirstBadRowInEitherHalf) {
       {csv.with_row(late, ",1,2"), {line(late), "no time"}},
       {csv.with_row(late, std::string("29.000,1\0,2", 11)), {line(late), "a NUL byte"}},
       {csv.with_row(late, full((double(late) + 0.5) / 1000.0) + ",1,2"), {line(late), "1 %"}},
-      // Bad rows in both halves: the first one in the file is named.
+      {csv.with_row(middle, "15.000,1,middle"), {line(middle), "'middle'", "column 3"}},
+      // Bad rows in several parts: the first one in the file is named.
       {csv.with_rows({{early, "1.234,early,1"}, {late, "29.000,late,1"}}), {line(early), "'early'"}},
+      {csv.with_rows({{middle, "15.000,middle,1"}, {late, "29.000,late,1"}}), {line(middle), "'middle'"}},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.parts.front() + " " + c.parts[1]);
@@ -487,8 +490,8 @@ TEST(Delimited, ALargeFileNamesTheLineOfTheFirstBadRowInEitherHalf) {
 
 // Samples in the forms files carry, plain and not: each must read as glibc's
 // strtod reads its text (correctly rounded), bit for bit, whether the row is
-// all plain numbers or not, in a small file (one pass) and a large one (two
-// halves).
+// all plain numbers or not, in a small file (one pass) and a large one (in
+// parts).
 TEST(Delimited, EverySampleReadsAsStrtodReadsItsText) {
   const std::vector<std::string> forms = {
       "%.17g", "%.8g", "%.3f", "%.10f", "%e", "%.15E", "%.0f", "%g",

@@ -1,6 +1,7 @@
 // CSV, TSV and other delimited text: a header row naming the columns, then
 // one row per sample; a time column, when there is one, gives the rate.
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -254,6 +255,10 @@ bool parse_short_field(const char* first, const char* last, double& value) {
 // Below this many bytes of rows one thread parses them all: a second would
 // cost more to start than it saves.
 constexpr std::size_t parallel_from_bytes = std::size_t(1) << 20;
+// Above it, the rows are taken in parts of at least this many bytes (about
+// half a millisecond of parsing), and at most this many parts.
+constexpr std::size_t bytes_per_part = std::size_t(512) << 10;
+constexpr std::size_t most_parts = 256;
 
 // What the header settles for every row.
 struct RowLayout {
@@ -615,24 +620,52 @@ Recording read_delimited(const std::filesystem::path& path, LoadedText& text, co
               "at least one signal column beside it");
 
   // Every row parsed in place into its column, sized first for every line
-  // still to come; a large file in two halves at once.
+  // still to come. A large file in parts, which this thread and a helper
+  // take in turn as each is free: two fixed halves were often far apart,
+  // one half sharing its core with the checksum, or its thread starting late.
   const RowLayout layout{path, delimiter, decimal_comma, trailing_delimiter, header_line, names, bytes.data()};
-  const bool in_two_halves = bytes.size() - std::min(bytes.size(), lines.offset()) >= parallel_from_bytes &&
-                             std::thread::hardware_concurrency() >= 2;
-  TextLines second_lines = in_two_halves ? lines.split_half() : TextLines(std::string_view());
+  const std::size_t row_bytes = bytes.size() - std::min(bytes.size(), lines.offset());
+  const bool in_parallel = row_bytes >= parallel_from_bytes && std::thread::hardware_concurrency() >= 2;
+  std::vector<TextLines> parts{lines};
+  if (in_parallel) {
+    const std::size_t part_bytes = std::max(bytes_per_part, row_bytes / most_parts + 1);
+    for (;;) {
+      TextLines rest = parts.back().split_after(part_bytes);
+      if (rest.offset() >= rest.size()) break;
+      parts.push_back(rest);
+    }
+  }
+  const std::size_t part_count = parts.size();
+  // Each part to its own, in the order they become free.
+  const auto for_each_part = [&](auto&& each) {
+    std::atomic<std::size_t> next{0};
+    const auto take = [&] {
+      for (std::size_t p; (p = next.fetch_add(1)) < part_count;) each(p);
+    };
+    run_in_parallel(in_parallel, take, take);
+  };
   // Room for every line, or for as many rows as the bytes can hold if that is
   // fewer (a row of n columns takes at least n bytes: its delimiters and line
   // end), so that a file of blank lines reserves nothing for them.
-  const auto room_in = [&](const TextLines& part, bool& nul_found) {
-    const std::size_t lines_left = part.count_remaining(nul_found);
-    return std::min(lines_left, (part.size() - std::min(part.size(), part.offset()) + 1) / column_count + 1);
-  };
-  std::size_t first_room = 0, second_room = 0;
-  bool first_nul = false, second_nul = false;
-  run_in_parallel(in_two_halves, [&] { first_room = room_in(lines, first_nul) + (headerless ? 1 : 0); },
-                  [&] { second_room = room_in(second_lines, second_nul); });
-  if (first_nul || second_nul) require_text(bytes, path);  // names the first NUL's offset and line
-  const std::size_t room = first_room + second_room;
+  std::vector<std::size_t> part_lines(part_count), part_room(part_count);
+  std::vector<std::uint8_t> part_nul(part_count);
+  for_each_part([&](std::size_t p) {
+    bool nul_found = false;
+    part_lines[p] = parts[p].count_remaining(nul_found);
+    part_nul[p] = nul_found;
+    const std::size_t part_size = parts[p].size() - std::min(parts[p].size(), parts[p].offset());
+    part_room[p] = std::min(part_lines[p], (part_size + 1) / column_count + 1) + (p == 0 && headerless ? 1 : 0);
+  });
+  if (std::find(part_nul.begin(), part_nul.end(), 1) != part_nul.end())
+    require_text(bytes, path);  // names the first NUL's offset and line
+  // Each part's first row in the columns, and the file's line before its first line.
+  std::vector<std::size_t> first_row(part_count), line_before(part_count);
+  std::size_t room = 0;
+  for (std::size_t p = 0, line = lines.number(); p < part_count; line += part_lines[p], ++p) {
+    first_row[p] = room;
+    line_before[p] = p == 0 ? 0 : line;  // the first part numbers its lines as the file does
+    room += part_room[p];
+  }
   require_memory(std::uint64_t(room) * column_count * sizeof(double), where(path),
                  std::to_string(room) + " rows of " + std::to_string(column_count) + " columns");
   std::vector<std::vector<double>> columns(column_count);
@@ -643,34 +676,33 @@ Recording read_delimited(const std::filesystem::path& path, LoadedText& text, co
       columns[c].resize(room);
     }
   };
-  run_in_parallel(in_two_halves, [&] { size_columns(0); }, [&] { size_columns(1); });
-  RowParser first(layout, columns, 0, first_room);
-  RowLines row_lines;
-  if (headerless) first.parse(header, header_line);
-  if (in_two_halves) {
-    RowParser second(layout, columns, first_room, second_room);
-    // The second half stops at its first bad row; once the first half is
-    // known good, that row is parsed again with its line number in the file.
-    std::optional<std::pair<std::string_view, std::size_t>> bad_row;
-    run_in_parallel(true, [&] { parse_rows(first, lines); }, [&] { parse_rows(second, second_lines, &bad_row); });
-    if (bad_row) {
-      RowParser(layout, columns, 0, 1).parse(bad_row->first, lines.number() + bad_row->second);
+  run_in_parallel(in_parallel, [&] { size_columns(0); }, [&] { size_columns(1); });
+  std::vector<RowParser> parsers;
+  parsers.reserve(part_count);
+  for (std::size_t p = 0; p < part_count; ++p) parsers.emplace_back(layout, columns, first_row[p], part_room[p]);
+  if (headerless) parsers[0].parse(header, header_line);
+  // Each part stops at its first bad row; the first one in the file is then
+  // parsed again, with its line number, for its error.
+  std::vector<std::optional<std::pair<std::string_view, std::size_t>>> bad_rows(part_count);
+  for_each_part([&](std::size_t p) { parse_rows(parsers[p], parts[p], &bad_rows[p]); });
+  for (std::size_t p = 0; p < part_count; ++p)
+    if (bad_rows[p]) {
+      RowParser(layout, columns, 0, 1).parse(bad_rows[p]->first, line_before[p] + bad_rows[p]->second);
       throw std::logic_error("a row refused in one pass and read in another");
     }
-    // Blank and comment lines leave room after the first half's rows.
-    if (first.rows() < first_room)
+  // Blank and comment lines leave room after a part's rows: the rows close up.
+  RowLines row_lines;
+  std::size_t rows_read = 0;
+  for (std::size_t p = 0; p < part_count; ++p) {
+    const std::size_t rows = parsers[p].rows();
+    if (rows_read < first_row[p])
       for (auto& column : columns)
-        std::copy(column.begin() + std::ptrdiff_t(first_room),
-                  column.begin() + std::ptrdiff_t(first_room + second.rows()),
-                  column.begin() + std::ptrdiff_t(first.rows()));
-    row_lines.add(first.lines(), 0);
-    row_lines.add(second.lines(), lines.number());
-    fit_columns(columns, first.rows() + second.rows());
-  } else {
-    parse_rows(first, lines);
-    row_lines = first.lines();
-    fit_columns(columns, first.rows());
+        std::copy(column.begin() + std::ptrdiff_t(first_row[p]), column.begin() + std::ptrdiff_t(first_row[p] + rows),
+                  column.begin() + std::ptrdiff_t(rows_read));
+    row_lines.add(parsers[p].lines(), line_before[p]);
+    rows_read += rows;
   }
+  fit_columns(columns, rows_read);
   // The text is read: released now, its pages go back before the checks and
   // the caller allocate, which then tend to get them again rather than new ones.
   text.release();
@@ -695,10 +727,10 @@ Recording read_delimited(const std::filesystem::path& path, LoadedText& text, co
     if (time_unit != 1.0)
       for (double& v : t) v *= time_unit;
     // One pass with no branch to take (in two halves at once where the rows
-    // were): the range of the steps, and whether a time is missing.
+    // were parsed in parts): the range of the steps, and whether a time is missing.
     StepRange first_steps, second_steps;
-    const std::size_t middle = in_two_halves ? t.size() / 2 : t.size();
-    run_in_parallel(in_two_halves, [&] { first_steps = step_range(t, 0, middle); },
+    const std::size_t middle = in_parallel ? t.size() / 2 : t.size();
+    run_in_parallel(in_parallel, [&] { first_steps = step_range(t, 0, middle); },
                     [&] { second_steps = step_range(t, middle, t.size()); });
     const auto [increasing, missing, shortest, longest] = first_steps.and_then(second_steps);
     for (std::size_t i = 0; missing && i < t.size(); ++i)

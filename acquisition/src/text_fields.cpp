@@ -62,10 +62,10 @@ std::size_t TextLines::count_remaining(bool& nul_found) const {
   return count + (n > 0 && p[n - 1] != end_of_line);
 }
 
-TextLines TextLines::split_half() {
+TextLines TextLines::split_after(std::size_t bytes) {
   TextLines rest = *this;
   rest.number_ = 0;
-  const std::size_t middle = offset_ + (text_.size() - offset_) / 2;
+  const std::size_t middle = offset_ + std::min(bytes, text_.size() - offset_);
   const void* found = middle < text_.size() ? std::memchr(text_.data() + middle, end_of_line_, text_.size() - middle)
                                             : nullptr;
   if (!found) {

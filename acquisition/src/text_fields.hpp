@@ -22,11 +22,12 @@ class TextLines {
   std::size_t number() const { return number_; }   ///< of the line next() gave last
   std::size_t offset() const { return offset_; }   ///< bytes before the next line
   std::size_t size() const { return text_.size(); }
-  /// Splits the lines still to come at the first line end after their middle:
-  /// this one keeps the lines before it, the one returned reads the rest and
-  /// numbers them from 1 (add this one's last number() for the file's). Empty
-  /// when there is no line end to split at.
-  TextLines split_half();
+  /// Splits the lines still to come at the first line end at least `bytes`
+  /// after the next line's start: this one keeps the lines before it, the one
+  /// returned reads the rest and numbers them from 1 (add the number of the
+  /// lines before them for the file's). Empty when there is no line end to
+  /// split at.
+  TextLines split_after(std::size_t bytes);
   /// The text from the next line on, for a caller that parses lines itself.
   std::string_view rest() const { return text_.substr(offset_); }
   /// Marks the next `bytes` of text, `lines` whole lines ending with '\n', as read.
