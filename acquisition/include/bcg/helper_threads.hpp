@@ -1,13 +1,14 @@
 // Tasks run beside the calling thread on the program's kept helper threads:
-// the reader's checksum and its halves, the pipeline's reference search and
-// its halves. A helper is kept, asleep, once its task is done, for the next.
+// the reader's checksum and its parts of rows, the pipeline's reference
+// search and its halves. A helper is kept, asleep, once its task is done,
+// for the next.
 //
-// Why kept: on the 2-core virtual machines we measured (Linux 6.18), a new
+// Why kept: on the 2-core virtual machine we measured (Linux 6.18), a new
 // thread starts on its parent's core and runs there, sharing it, until the
 // scheduler moves it some milliseconds later; a two-halves step of 8 ms then
-// took 12 ms on average, the time of both halves one after the other in half
-// the runs. A sleeping thread that is woken goes to an idle core at once
-// in most runs, and, once it has run there, in nearly all.
+// took 12 ms on average, both halves one after the other in 7 to 11 of 20
+// runs. A sleeping thread that is woken goes to an idle core at once in most
+// runs, and, once it has run there, in nearly all.
 //
 //   std::vector<double> second;
 //   bcg::HelperTask beside([&] { second = process(second_half); });
