@@ -1,6 +1,5 @@
-# The error type every stage shares (header only).
-add_library(bcg_error INTERFACE)
-target_include_directories(bcg_error INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The ground floor: what every stage shares (base/CMakeLists.txt).
+add_subdirectory(base)
 
 # zlib (a dependency of libmatio-dev) inflates a compressed MAT variable's
 # header to check it; linked from its archive, like FFTW.
@@ -11,12 +10,12 @@ file(GLOB BCG_ACQUISITION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(bcg_acquisition ${BCG_ACQUISITION_SOURCES})
 target_include_directories(bcg_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bcg_acquisition PUBLIC bcg_error
+target_link_libraries(bcg_acquisition PUBLIC bcg_base
   PRIVATE ${NETTLE_LIBRARY} nlohmann_json::nlohmann_json ZLIB::ZLIB edflib::edflib Threads::Threads
           ${CMAKE_DL_LIBS})
 
 # libmatio and libsndfile are opened at run time by their sonames (src/mat.cpp
-# and include/bcg/sound_library.hpp say why), so they are found here for their
+# and src/sound_library.hpp say why), so they are found here for their
 # headers and sonames, not linked.
 function(bcg_soname variable library_name library_dirs)
   find_library(BCG_${library_name}_FILE NAMES ${library_name} HINTS ${library_dirs} REQUIRED)
@@ -29,7 +28,6 @@ function(bcg_soname variable library_name library_dirs)
 endfunction()
 bcg_soname(BCG_MATIO_SONAME matio "${MATIO_LIBRARY_DIRS}")
 bcg_soname(BCG_SNDFILE_SONAME sndfile "${SNDFILE_LIBRARY_DIRS}")
-target_include_directories(bcg_acquisition PRIVATE ${MATIO_INCLUDE_DIRS} ${NETTLE_INCLUDE_DIR}
-                                           PUBLIC ${SNDFILE_INCLUDE_DIRS})
+target_include_directories(bcg_acquisition PRIVATE ${MATIO_INCLUDE_DIRS} ${NETTLE_INCLUDE_DIR} ${SNDFILE_INCLUDE_DIRS})
 target_compile_definitions(bcg_acquisition PRIVATE BCG_MATIO_LIBRARY="${BCG_MATIO_SONAME}"
                                                    BCG_SNDFILE_LIBRARY="${BCG_SNDFILE_SONAME}")

@@ -3,5 +3,5 @@ add_library(bcg_compare ${BCG_COMPARE_SOURCES})
 target_include_directories(bcg_compare PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # compare/ is where measurement (dsp) and model meet; neither knows the other.
-target_link_libraries(bcg_compare PUBLIC bcg_error bcg_acquisition bcg_dsp bcg_model
+target_link_libraries(bcg_compare PUBLIC bcg_acquisition bcg_dsp bcg_model
   PRIVATE nlohmann_json::nlohmann_json)

@@ -6,7 +6,7 @@ endif()
 add_library(bcg_model ${BCG_MODEL_SOURCES})
 target_include_directories(bcg_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bcg_model PUBLIC bcg_error
+target_link_libraries(bcg_model PUBLIC bcg_base
   PRIVATE SUNDIALS::cvode_static SUNDIALS::nvecserial_static SUNDIALS::sunmatrixdense_static
           Eigen3::Eigen Boost::headers
   PUBLIC bcg_toml)

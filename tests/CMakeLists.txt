@@ -37,10 +37,6 @@ foreach(source ${BCG_TEST_SOURCES})
   if(name STREQUAL "test_model_kernels")  # compares with SUNDIALS' own kernels
     target_link_libraries(${name} PRIVATE SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)
   endif()
-  if(name STREQUAL "test_large_blocks")  # the bcg program's operator new, in a test program of its own
-    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tools/large_blocks.cpp)
-    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-  endif()
   if(name STREQUAL "test_fuzz_regressions")
     target_link_libraries(${name} PRIVATE bcg_fuzz_entry_points)
     target_compile_definitions(${name} PRIVATE BCG_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz")

@@ -18,7 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bcg/error.hpp"
-#include "bcg/sound_library.hpp"
+#include "bcg/acquisition.hpp"
 #include "commands.hpp"
 #include "interrupt.hpp"
 #include "model_options.hpp"
@@ -83,47 +83,14 @@ std::string lowercase_extension(const fs::path& path) {
 }
 
 void write_sound(const fs::path& path, const SynthRecording& rec, bool flac) {
-  SF_INFO info{};
-  info.samplerate = int(SynthFacts::rate_hz);
-  info.channels = int(rec.channels.size());
-  info.format = flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAV | SF_FORMAT_FLOAT);
-  const acquisition::SoundLibrary& sf = acquisition::sound_library(path.string());
-  acquisition::SoundFile file = sf.open_file(path.c_str(), SFM_WRITE, &info);
-  if (!file) fail_data(path.string(), std::string("a file that cannot be written (") + sf.strerror(nullptr) + ")",
-                       "a writable place for --out");
-  // A PEAK chunk carries the time of writing; without it the bytes depend on the seed only.
-  sf.command(file.get(), SFC_SET_ADD_PEAK_CHUNK, nullptr, SF_FALSE);
-  sf.set_string(file.get(), SF_STR_SOFTWARE, "bcg synth");
-  sf.set_string(file.get(), SF_STR_COMMENT, "synthetic BCG recording; channels, units and scale in the .json sidecar");
-
-  const std::size_t frames = rec.channels.front().volts.size(), channels = rec.channels.size();
-  constexpr std::size_t chunk = 1 << 14;
-  std::vector<int> codes(chunk * channels);
-  std::vector<float> floats(chunk * channels);
-  for (std::size_t start = 0; start < frames; start += chunk) {
-    const std::size_t count = std::min(chunk, frames - start);
-    sf_count_t written = 0;
-    if (flac) {
-      // 24-bit codes, rounded and held to [-2^23, 2^23 - 1]; libsndfile takes them in the top bits of an int.
-      constexpr double full = 8388608.0;
-      for (std::size_t i = 0; i < count; ++i)
-        for (std::size_t c = 0; c < channels; ++c) {
-          const double code = std::clamp(std::nearbyint(rec.channels[c].volts[start + i] / flac_full_scale_V * full),
-                                         -full, full - 1);
-          codes[i * channels + c] = int(code) * 256;
-        }
-      written = sf.writef_int(file.get(), codes.data(), sf_count_t(count));
-    } else {
-      for (std::size_t i = 0; i < count; ++i)
-        for (std::size_t c = 0; c < channels; ++c) floats[i * channels + c] = float(rec.channels[c].volts[start + i]);
-      written = sf.writef_float(file.get(), floats.data(), sf_count_t(count));
-    }
-    if (written != sf_count_t(count))
-      fail_data(path.string(), std::string("a write that failed (") + sf.strerror(file.get()) + ")",
-                "room for the recording");
-  }
-  if (sf.close(file.release()) != 0)
-    fail_data(path.string(), "a file that could not be completed", "room for the recording");
+  std::vector<std::span<const double>> channels;
+  for (const auto& channel : rec.channels) channels.emplace_back(channel.volts);
+  acquisition::SoundWriting how;
+  how.encoding = flac ? acquisition::SoundWriting::Encoding::flac_pcm24 : acquisition::SoundWriting::Encoding::wav_float32;
+  how.full_scale = flac ? flac_full_scale_V : 1.0;
+  how.software = "bcg synth";
+  how.comment = "synthetic BCG recording; channels, units and scale in the .json sidecar";
+  acquisition::write_sound_file(path, channels, int(SynthFacts::rate_hz), how);
 }
 
 void write_text(const fs::path& path, const std::string& text) {

@@ -33,9 +33,8 @@ void add_registered_commands(CLI::App& root, std::string_view asked);
 /// The command line as the user typed it (arguments joined by spaces), for provenance.
 const std::string& command_line();
 
-/// First thing in a command that reads a recording: the threads of the
-/// reader and of the pipeline share malloc's heap (large_blocks.hpp), and two
-/// helper threads are started for them, asleep (bcg/helper_threads.hpp).
+/// First thing in a command that reads a recording: two helper threads are
+/// started for the reader and the pipeline, asleep (bcg/helper_task.hpp).
 void prepare_threads_for_reading();
 
 /// Options every command that reads a recording has: --channels, --fs, --format.

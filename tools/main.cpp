@@ -11,10 +11,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "bcg/helper_threads.hpp"
+#include "bcg/helper_task.hpp"
 #include "commands.hpp"
 #include "interrupt.hpp"
-#include "large_blocks.hpp"
 
 namespace bcg::tools {
 namespace {
@@ -51,7 +50,6 @@ void add_registered_commands(CLI::App& root, std::string_view asked) {
 }
 
 void prepare_threads_for_reading() {
-  share_heap_between_threads();
   // The checksum and half of the rows at once, then the reference search
   // and half of the beats.
   start_helper_threads(2);
@@ -59,7 +57,6 @@ void prepare_threads_for_reading() {
 }  // namespace bcg::tools
 
 int main(int argc, char** argv) {
-  bcg::tools::small_blocks_on_huge_pages();
   // Past `ulimit -f` a write fails with EFBIG, which the writers report and
   // the staging folder is removed; the default SIGXFSZ would kill us mid-write.
   std::signal(SIGXFSZ, SIG_IGN);

@@ -152,7 +152,7 @@ LoadedText::LoadedText(const std::filesystem::path& path, bool checksum) {
 
 double median_step(const std::vector<double>& t) {
   if (t.size() < 2) return 0.0;
-  std::vector<double, HugePageAllocator<double>> steps(t.size() - 1);
+  std::vector<double, LargeBufferAllocator<double>> steps(t.size() - 1);
   for (std::size_t i = 0; i < steps.size(); ++i) steps[i] = t[i + 1] - t[i];
   const auto middle = steps.begin() + std::ptrdiff_t(steps.size() / 2);
   std::nth_element(steps.begin(), middle, steps.end());

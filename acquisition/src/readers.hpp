@@ -12,7 +12,8 @@
 #include <vector>
 
 #include "bcg/acquisition.hpp"
-#include "bcg/helper_threads.hpp"
+#include "bcg/helper_task.hpp"
+#include "bcg/large_buffer.hpp"
 
 namespace bcg::acquisition::detail {
 
@@ -37,42 +38,17 @@ void apply_sidecar(Recording& recording, const std::filesystem::path& path, cons
 /// True when the first bytes of a text file are a LabChart text export's header.
 bool looks_like_labchart_text(std::string_view head);
 
-/// Advises the kernel that `bytes` from `data` are about to be written for the
-/// first time: 2 MiB pages where Linux allows, faulted in with one call. On a
-/// virtual machine a fault every 4 KiB of fresh memory costs more than the
-/// parsing or decoding that fills it. Hints only: nothing changes where refused.
-void prepare_fresh_memory(void* data, std::size_t bytes);
-
-/// The same for the capacity a sample vector has reserved.
+/// A sample vector's reserved capacity, about to be filled front to back:
+/// advised and faulted in at once (bcg/large_buffer.hpp says why).
 template <typename Allocator>
 void prepare_fresh_memory(std::vector<double, Allocator>& samples) {
-  prepare_fresh_memory(samples.data(), samples.capacity() * sizeof(double));
+  prefault_large_buffer(samples.data(), samples.capacity() * sizeof(double));
 }
 
-/// `bytes` of memory from operator new, from 1 MiB on advised for huge pages
-/// where they fit, so that its first touch costs a fault per 2 MiB rather
-/// than per 4 KiB. Throws std::bad_alloc. Give it back with
-/// release_huge_pages and the same size.
-void* allocate_huge_pages(std::size_t bytes);
-void release_huge_pages(void* data, std::size_t bytes);
-
-/// The standard allocator's part for a scratch or interim vector, in memory
-/// from allocate_huge_pages.
-template <typename T>
-struct HugePageAllocator {
-  using value_type = T;
-  HugePageAllocator() = default;
-  template <typename U>
-  HugePageAllocator(const HugePageAllocator<U>&) {}
-  T* allocate(std::size_t n) { return static_cast<T*>(allocate_huge_pages(n * sizeof(T))); }
-  void deallocate(T* data, std::size_t n) { release_huge_pages(data, n * sizeof(T)); }
-  friend bool operator==(const HugePageAllocator&, const HugePageAllocator&) { return true; }
-};
-
-/// A file's bytes, in memory from allocate_huge_pages: not zero-filled first.
+/// A file's bytes, in memory from allocate_large: not zero-filled first.
 class FileBytes {
  public:
-  FileBytes() : data_(nullptr, Release{0}) {}
+  FileBytes() = default;
   explicit FileBytes(std::size_t capacity);
   char* data() { return data_.get(); }
   std::size_t size() const { return size_; }
@@ -83,12 +59,7 @@ class FileBytes {
   void grow(std::size_t capacity);
 
  private:
-  struct Release {
-    std::size_t bytes;
-    void operator()(char* data) const { release_huge_pages(data, bytes); }
-  };
-  using Storage = std::unique_ptr<char, Release>;
-  Storage data_;
+  std::unique_ptr<char, ReleaseLarge> data_;
   std::size_t size_ = 0, capacity_ = 0;
 };
 

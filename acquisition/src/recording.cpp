@@ -10,6 +10,7 @@
 #endif
 
 #include "bcg/acquisition.hpp"
+#include "bcg/large_buffer.hpp"
 
 namespace bcg::acquisition {
 
@@ -166,7 +167,7 @@ double fraction_set(const std::vector<std::uint8_t>& mask) {
 
 std::vector<std::uint8_t> clipped_samples(const Channel& channel) {
   const auto& x = channel.samples;
-  std::vector<std::uint8_t> mask(x.size(), 0);
+  std::vector<std::uint8_t> mask = large_vector<std::uint8_t>(x.size(), 0);
   if (x.empty()) return mask;
   if (channel.range_min && channel.range_max && *channel.range_max > *channel.range_min) {
     mark_range(x, *channel.range_min, *channel.range_max, mask);
@@ -208,7 +209,7 @@ Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& co
   out.rate_hz = channel.rate_hz;
   out.clipped = clipped_samples(channel);
   const auto& x = channel.samples;
-  out.samples.resize(x.size());
+  out.samples = large_vector<double>(x.size());
 
   if (auto volts = volts_per_unit(channel.unit)) {
     const double offset = config.zero_g_offset ? *config.zero_g_offset : median_of(x);

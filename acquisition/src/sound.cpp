@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "bcg/sound_library.hpp"
+#include "sound_library.hpp"
 #include "readers.hpp"
 
 namespace bcg::acquisition::detail {

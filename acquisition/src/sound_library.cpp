@@ -1,4 +1,4 @@
-#include "bcg/sound_library.hpp"
+#include "sound_library.hpp"
 
 #include <utility>
 

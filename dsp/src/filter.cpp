@@ -11,15 +11,14 @@
 #include <unsupported/Eigen/FFT>
 
 #include "bcg/error.hpp"
+#include "bcg/large_buffer.hpp"
 #include "fft.hpp"
 #include "filter_internal.hpp"
-#include "memory.hpp"
 
 namespace bcg::dsp {
 namespace {
 
 using Complex = std::complex<double>;
-using detail::advise_huge_pages;
 
 std::string number(double value) {
   char text[32];
@@ -251,16 +250,6 @@ void check_zero_phase_length(std::size_t n, std::size_t pad, int order) {
               "more than " + std::to_string(pad) + " samples (the sosfiltfilt pad)");
 }
 
-// A fresh buffer of n doubles for a long signal, on transparent huge pages
-// where the kernel offers them: a fresh 4 KiB page costs a fault on first
-// touch, and on a virtual machine those faults were most of a filter's time.
-std::vector<double> fresh_samples(std::size_t n) {
-  std::vector<double> y;
-  y.reserve(n);
-  advise_huge_pages(y.data(), n * sizeof(double));
-  return y;
-}
-
 void check_finite(std::span<const double> x) {
   for (std::size_t i = 0; i < x.size(); ++i)
     if (!std::isfinite(x[i]))
@@ -336,8 +325,8 @@ std::vector<double> bandpassed_copy(std::span<const double> x, double fs_hz, con
   const auto sos = design_bandpass(fs_hz, config);
   const std::size_t pad = config.zero_phase ? zero_phase_pad(sos) : 0;
   if (config.zero_phase) check_zero_phase_length(x.size(), pad, config.order);
-  std::vector<double> y = fresh_samples(x.size());
-  y.resize(x.size());
+  // Prefaulted: on a virtual machine the faults of 4 KiB pages were most of a filter's time.
+  std::vector<double> y = large_vector<double>(x.size());
   if (config.zero_phase) {
     filter_zero_phase(sos, pad, x.data(), y.data(), x.size());
   } else {

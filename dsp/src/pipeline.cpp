@@ -10,9 +10,9 @@
 #include "bcg/dsp.hpp"
 #include "bcg/dsp/waveforms.hpp"
 #include "bcg/error.hpp"
-#include "bcg/helper_threads.hpp"
+#include "bcg/helper_task.hpp"
+#include "bcg/large_buffer.hpp"
 #include "filter_internal.hpp"
-#include "memory.hpp"
 #include "peaks_internal.hpp"
 #include "statistics.hpp"
 #include "waveforms_internal.hpp"
@@ -92,7 +92,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   // Steps 4 and 5: each beat to the median length, then to the cycle; zero
   // mean. One row a beat of a matrix, so that no beat allocates.
   const std::size_t count = candidates.size();
-  const detail::HugePageArray matrix = detail::huge_page_array(count * samples);
+  const LargeArray<double> matrix = large_array<double>(count * samples);
   auto row = [&](std::size_t k) { return std::span<double>(matrix.get() + k * samples, samples); };
   auto remove_mean = [](std::span<double> w) {
     const double mean = std::accumulate(w.begin(), w.end(), 0.0) / double(w.size());

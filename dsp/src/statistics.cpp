@@ -1,5 +1,7 @@
 #include "statistics.hpp"
 
+#include "bcg/large_buffer.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -85,7 +87,7 @@ bool key_histogram(std::size_t n, Value value, std::vector<std::uint32_t>& count
   // increment would wait for the one before: four histograms, one per
   // residue of the index mod 4, added up after.
   constexpr std::size_t lanes = 4;
-  std::vector<std::uint32_t> lane_counts(lanes * key_buckets, 0);
+  std::vector<std::uint32_t> lane_counts = large_vector<std::uint32_t>(lanes * key_buckets, 0);
   std::size_t i = 0;
   for (; i + lanes <= n; i += lanes)
     for (std::size_t lane = 0; lane < lanes; ++lane) {

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -143,6 +144,25 @@ double clipped_fraction(const Channel& channel);
 
 /// The SHA-256 of a file's bytes, as 64 lowercase hex digits (provenance).
 std::string file_sha256(const std::filesystem::path& path);
+
+/// How write_sound_file stores the samples.
+struct SoundWriting {
+  enum class Encoding {
+    flac_pcm24,   ///< FLAC, 24-bit integer codes of value / full_scale, rounded and held to [-1, 1)
+    wav_float32,  ///< WAV, float32 values as they are
+  };
+  Encoding encoding = Encoding::wav_float32;
+  double full_scale = 1.0;  ///< flac_pcm24: the value stored as code 1.0
+  std::string software;     ///< the file's software tag, when not empty
+  std::string comment;      ///< the file's comment tag, when not empty
+};
+
+/// Writes channels of equal length at `rate_hz` into a new sound file at
+/// `path` (through libsndfile, loaded on first use), with no PEAK chunk, so
+/// that the same samples give the same bytes. Throws bcg::Error naming
+/// `path` when libsndfile is missing or the file cannot be written whole.
+void write_sound_file(const std::filesystem::path& path, std::span<const std::span<const double>> channels,
+                      int rate_hz, const SoundWriting& how);
 
 /// The unit a name's suffix carries (`acc_y_V` -> {"acc_y", "V"}); the
 /// known suffixes are _V, _mV, _uV, _g, _m_s2, _mmHg. None: {name, ""}.

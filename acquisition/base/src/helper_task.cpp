@@ -1,8 +1,7 @@
 // The kept helper threads behind bcg::HelperTask.
-#include "bcg/helper_threads.hpp"
+#include "bcg/helper_task.hpp"
 
 #include <pthread.h>
-#include <sched.h>
 
 #include <condition_variable>
 #include <exception>
@@ -43,18 +42,6 @@ void report_done(HelperTaskState& state) noexcept {
     state.done = true;
   }
   state.finished.notify_all();
-}
-
-// Moves the calling thread off `cpu` (its creator's), then lets it run
-// anywhere again: the scheduler then wakes it where it last ran. Nothing
-// when the process may run on `cpu` only.
-void move_off(int cpu) {
-  cpu_set_t allowed;
-  if (cpu < 0 || cpu >= CPU_SETSIZE || sched_getaffinity(0, sizeof allowed, &allowed) != 0) return;
-  cpu_set_t elsewhere = allowed;
-  CPU_CLR(cpu, &elsewhere);
-  if (CPU_COUNT(&elsewhere) == 0 || sched_setaffinity(0, sizeof elsewhere, &elsewhere) != 0) return;
-  (void)sched_setaffinity(0, sizeof allowed, &allowed);
 }
 
 class Helper;
@@ -103,8 +90,7 @@ class Helper {
     }
     wake_.notify_one();
   }
-  void serve(int creator_cpu) {
-    move_off(creator_cpu);
+  void serve() {
     for (;;) {
       std::shared_ptr<HelperTaskState> state;
       {
@@ -159,7 +145,7 @@ Helper* Pool::start() {
       ++kept_;
     }
     try {
-      std::thread([raw = helper.get(), cpu = sched_getcpu()] { raw->serve(cpu); }).detach();
+      std::thread([raw = helper.get()] { raw->serve(); }).detach();
     } catch (...) {
       std::lock_guard lock(mutex_);
       --kept_;

@@ -1,4 +1,4 @@
-// bcg::HelperTask (acquisition/src/helper_threads.cpp): tasks run beside the
+// bcg::HelperTask (acquisition/base/src/helper_task.cpp): tasks run beside the
 // caller on kept helper threads, which are reused, run side by side when
 // started together, and pass on what their task threw.
 #include <gtest/gtest.h>
@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "bcg/helper_threads.hpp"
+#include "bcg/helper_task.hpp"
 
 namespace {
 

@@ -1,14 +1,7 @@
-// Tasks run beside the calling thread on the program's kept helper threads:
-// the reader's checksum and its parts of rows, the pipeline's reference
-// search and its halves. A helper is kept, asleep, once its task is done,
-// for the next.
-//
-// Why kept: on the 2-core virtual machine we measured (Linux 6.18), a new
-// thread starts on its parent's core and runs there, sharing it, until the
-// scheduler moves it some milliseconds later; a two-halves step of 8 ms then
-// took 12 ms on average, both halves one after the other in 7 to 11 of 20
-// runs. A sleeping thread that is woken goes to an idle core at once in most
-// runs, and, once it has run there, in nearly all.
+// Tasks run beside the calling thread on kept helper threads: the reader's
+// checksum and its parts of rows, the pipeline's reference search and its
+// halves. A helper is kept, asleep, once its task is done, for the next, so
+// that the short tasks of one command do not each pay for a new thread.
 //
 //   std::vector<double> second;
 //   bcg::HelperTask beside([&] { second = process(second_half); });
@@ -50,8 +43,7 @@ class HelperTask {
 };
 
 /// Starts helper threads now, until `count` are kept, so that the first
-/// tasks find them asleep rather than starting them. Each new helper first
-/// moves off the calling thread's core, if the process may run on another.
+/// tasks find them asleep rather than starting them.
 void start_helper_threads(unsigned count);
 
 }  // namespace bcg

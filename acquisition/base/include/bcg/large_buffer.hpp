@@ -1,0 +1,86 @@
+// Memory for the few large buffers that are filled once, front to back: a
+// file's bytes, a night's channels, a filtered signal, the matrix of beats.
+//
+// The first touch of fresh memory costs the kernel a page fault per 4 KiB; on
+// a virtual machine that can cost more than the parsing or filtering that
+// fills the page. A large buffer is therefore advised for transparent huge
+// pages (MADV_HUGEPAGE on the whole 2 MiB pages it holds), which fault once
+// per 2 MiB where the kernel allows it. This is advice on the buffer alone:
+// nothing else in the process changes, and nothing changes where the kernel
+// declines (THP "never", another kernel).
+//
+//   bcg::LargeArray<double> matrix = bcg::large_array<double>(beats * samples);
+//   std::vector<double, bcg::LargeBufferAllocator<double>> scratch(n);
+//   std::vector<double> filtered = bcg::large_vector<double>(n);
+//   bcg::reserve_large(channel.samples, n);  // then push_back n samples
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+namespace bcg {
+
+/// From this size on, a buffer is worth the advice (and its system calls).
+inline constexpr std::size_t large_buffer_from_bytes = std::size_t(1) << 20;
+
+/// `bytes` of memory, not initialised: from large_buffer_from_bytes on, whole
+/// 2 MiB pages aligned to 2 MiB and advised for huge pages; below, from
+/// malloc. Throws std::bad_alloc. Give it back with release_large.
+void* allocate_large(std::size_t bytes);
+void release_large(void* data) noexcept;
+
+/// Advises the whole 2 MiB pages inside [data, data + bytes), not yet
+/// touched, for huge pages: for memory that came from elsewhere (a vector's
+/// reserved capacity). Nothing below large_buffer_from_bytes.
+void advise_large_buffer(void* data, std::size_t bytes) noexcept;
+
+/// The same, then faults the pages in with one call (MADV_POPULATE_WRITE,
+/// Linux 5.14) rather than one fault per page: for a buffer about to be
+/// written whole.
+void prefault_large_buffer(void* data, std::size_t bytes) noexcept;
+
+/// Reserves room for n values in `values` (empty, or about to be refilled)
+/// and prefaults it: for a long signal about to be written whole.
+template <typename T, typename Allocator>
+void reserve_large(std::vector<T, Allocator>& values, std::size_t n) {
+  values.reserve(n);
+  prefault_large_buffer(values.data(), n * sizeof(T));
+}
+
+/// n copies of `value` in memory prefaulted as reserve_large does.
+template <typename T>
+std::vector<T> large_vector(std::size_t n, const T& value = T()) {
+  std::vector<T> values;
+  reserve_large(values, n);
+  values.assign(n, value);
+  return values;
+}
+
+/// The standard allocator's part, in memory from allocate_large: for scratch
+/// and interim vectors.
+template <typename T>
+struct LargeBufferAllocator {
+  using value_type = T;
+  LargeBufferAllocator() = default;
+  template <typename U>
+  LargeBufferAllocator(const LargeBufferAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(allocate_large(n * sizeof(T))); }
+  void deallocate(T* data, std::size_t) noexcept { release_large(data); }
+  friend bool operator==(const LargeBufferAllocator&, const LargeBufferAllocator&) { return true; }
+};
+
+struct ReleaseLarge {
+  void operator()(void* data) const noexcept { release_large(data); }
+};
+/// An array from allocate_large, released when it goes.
+template <typename T>
+using LargeArray = std::unique_ptr<T[], ReleaseLarge>;
+
+/// n values of a trivial type, not initialised. Throws std::bad_alloc.
+template <typename T>
+LargeArray<T> large_array(std::size_t n) {
+  return LargeArray<T>(static_cast<T*>(allocate_large((n ? n : 1) * sizeof(T))));
+}
+
+}  // namespace bcg
