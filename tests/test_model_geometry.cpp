@@ -1,14 +1,35 @@
-// Appendix A's segment formulas against Table 4 (geometry) and Table 3 (values).
+// Appendix A's segment formulas against Table 4 (geometry) and Table 3 (values):
+// what the README says of the paper's tables. The model's defaults are Table
+// 3's values, so the formulas live here, as the check of those tables.
 #include <cmath>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
-#include "bcg/error.hpp"
-#include "bcg/model/geometry.hpp"
-
 namespace {
 
-using bcg::model::segment_elements;
+struct SegmentElements {
+  double resistance = 0;   // mmHg s/ml (the whole segment: a + b halves)
+  double inductance = 0;   // mmHg s^2/ml
+  double capacitance = 0;  // ml/mmHg
+  double gamma = 0;        // mmHg s/ml
+};
+
+// R = 8 pi l eta / S^2, L = rho_b l / S, C = 3 l S (a + 1)^2 / (E (2a + 1)),
+// gamma = delta / C, with S = pi r^2 and a = r / h, and the constants of
+// Appendix A (rho_b = 1.05 g/cm^3, eta = 0.035 g/(cm s), E = 4e6 dyne/cm^2,
+// delta = 1.56e-3 s), converted from CGS with 1 mmHg = 1333.224 dyne/cm^2.
+SegmentElements segment_elements(double length_cm, double radius_cm, double thickness_cm) {
+  constexpr double dyne_cm2_per_mmHg = 1333.224, rho_b = 1.05, eta = 0.035, young = 4e6, delta = 1.56e-3;
+  const double area = std::numbers::pi * radius_cm * radius_cm;
+  const double a = radius_cm / thickness_cm;
+  SegmentElements e;
+  e.resistance = 8 * std::numbers::pi * length_cm * eta / (area * area) / dyne_cm2_per_mmHg;
+  e.inductance = rho_b * length_cm / area / dyne_cm2_per_mmHg;
+  e.capacitance = 3 * length_cm * area * (a + 1) * (a + 1) / (young * (2 * a + 1)) * dyne_cm2_per_mmHg;
+  e.gamma = delta / e.capacitance;
+  return e;
+}
 
 struct Row {
   const char* segment;
@@ -28,35 +49,22 @@ const Row rows[] = {
 
 TEST(ModelGeometry, Table4ReproducesTable3) {
   for (const auto& row : rows) {
-    const auto e = segment_elements({row.l, row.r, row.h});
+    const auto e = segment_elements(row.l, row.r, row.h);
     EXPECT_NEAR(e.resistance, row.R, 1e-3 * row.R) << row.segment;
     EXPECT_NEAR(e.capacitance, row.C, 1e-3 * row.C) << row.segment;
     if (row.L > 0) {
       EXPECT_NEAR(e.inductance, row.L, 1e-3 * row.L) << row.segment;
     }
-    EXPECT_DOUBLE_EQ(e.gamma, 1.56e-3 / e.capacitance) << row.segment;
   }
 }
 
 // What the docs say: the arch does not reproduce, nor do most gammas.
 TEST(ModelGeometry, ArchAndGammasDoNotFollowTheFormulas) {
-  const auto arch = segment_elements({5.9, 1.25, 0.139});
+  const auto arch = segment_elements(5.9, 1.25, 0.139);
   EXPECT_GT(std::abs(arch.resistance - 2 * 0.00011683) / (2 * 0.00011683), 0.1);
   EXPECT_GT(std::abs(arch.capacitance - 0.12078980) / 0.12078980, 0.1);
-  const auto ascending = segment_elements({4, 1.44, 0.158});
+  const auto ascending = segment_elements(4, 1.44, 0.158);
   EXPECT_GT(std::abs(ascending.gamma - 0.00713074) / 0.00713074, 0.1);
-  // A closed form: doubling the length doubles R, L and C and halves gamma.
-  const auto once = segment_elements({10, 0.5, 0.05}), twice = segment_elements({20, 0.5, 0.05});
-  EXPECT_DOUBLE_EQ(twice.resistance, 2 * once.resistance);
-  EXPECT_DOUBLE_EQ(twice.inductance, 2 * once.inductance);
-  EXPECT_DOUBLE_EQ(twice.capacitance, 2 * once.capacitance);
-  EXPECT_DOUBLE_EQ(twice.gamma, once.gamma / 2);
-}
-
-TEST(ModelGeometry, BadGeometryIsAnError) {
-  EXPECT_THROW(segment_elements({0, 1, 0.1}), bcg::Error);
-  EXPECT_THROW(segment_elements({1, -1, 0.1}), bcg::Error);
-  EXPECT_THROW(segment_elements({1, 1, std::nan("")}), bcg::Error);
 }
 
 }  // namespace
