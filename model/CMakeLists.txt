@@ -1,4 +1,6 @@
-file(GLOB BCG_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# One .cpp per element kind in src/elements/ (listed in src/elements/registry.cpp).
+file(GLOB BCG_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+                                              ${CMAKE_CURRENT_SOURCE_DIR}/src/elements/*.cpp)
 add_library(bcg_model ${BCG_MODEL_SOURCES})
 target_include_directories(bcg_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -9,6 +9,7 @@
 #include "bcg/model/circuit.hpp"
 #include "bcg/model/simulate.hpp"
 #include "equations.hpp"
+#include "test_model_residual.hpp"
 
 namespace {
 
@@ -158,7 +159,7 @@ TEST(ModelResidual, NetlistEqualsAppendixAtRandomStates) {
     const double aL = table_activation(t, p.get("qL")), aR = table_activation(t, p.get("qR"));
     const std::uint32_t open = static_cast<std::uint32_t>(trial % 16);  // valves: mitral, aortic, tricuspid, pulmonary
     const std::vector<double> activations{aL, aR};
-    const auto ours = detail::residual(compiled, open, activations, y, yp);
+    const auto ours = bcg::test::assembled_residual(compiled, open, activations, y, yp);
     const auto paper = appendix_residual(p, aL, aR, open & 2, open & 1, open & 4, open & 8, y, yp);
     for (int i = 0; i < 26; ++i) {
       const double scale = 1.0 + std::abs(paper[i]);
@@ -170,13 +171,11 @@ TEST(ModelResidual, NetlistEqualsAppendixAtRandomStates) {
 TEST(ModelResidual, ActivationMatchesEquation) {
   const auto compiled = detail::compile(default_circuit(), default_circuit().parameters);
   for (double t : {0.0, 0.05, 0.2, 0.3999, 0.4, 0.6, 0.7999}) {
-    EXPECT_NEAR(detail::activation(detail::cycle_phase(t, 0.8), 2 * M_PI, compiled), table_activation(t, 2 * M_PI), 1e-15) << t;
+    EXPECT_NEAR(detail::activation(t, 2 * M_PI, compiled), table_activation(t, 2 * M_PI), 1e-15) << t;
   }
   // DESIGN: a(0) is about 0.26 and a(Ts-) about 0.63 because Tb > Ts.
   EXPECT_NEAR(table_activation(0.0, 2 * M_PI), 0.264, 1e-3);
   EXPECT_NEAR(table_activation(0.4 - 1e-12, 2 * M_PI), 0.63, 1e-2);
-  // cycle_phase snaps multiples of Tc computed in floating point to 0.
-  EXPECT_EQ(detail::cycle_phase(7 * 0.8, 0.8), 0.0);
 }
 
 const Simulation& baseline() {

@@ -147,7 +147,7 @@ Figure wiggers(const model::Simulation& sim, const model::Circuit& c) {
   // The node that fills the left ventricle (the model has no atrium: the
   // pulmonary veins feed the mitral valve).
   for (const auto& b : c.branches)
-    if (b.to == c.left_ventricle && b.kind == model::BranchKind::valve)
+    if (b.to == c.left_ventricle && b.kind == "valve")
       f.series.push_back({"filling (" + c.nodes[b.from].name + ")", x, last_cycle(sim.pressure_mmHg[b.from], sim),
                           {}, Series::Style::line, "#009E73", 1.4});
   return f;

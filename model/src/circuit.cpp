@@ -5,13 +5,16 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <set>
+#include <span>
 #include <sstream>
 
 #include <toml++/toml.h>
 
 #include "bcg/error.hpp"
 #include "default_circuit_toml.hpp"
+#include "elements/registry.hpp"
 
 namespace bcg::model {
 namespace {
@@ -117,7 +120,7 @@ class Reader {
     return e;
   }
 
-  void only_keys(const toml::table& t, std::initializer_list<std::string_view> allowed) const {
+  void only_keys(const toml::table& t, const std::vector<std::string_view>& allowed) const {
     for (const auto& [key, node] : t) {
       bool ok = false;
       for (auto a : allowed) ok = ok || key.str() == a;
@@ -132,20 +135,57 @@ class Reader {
   std::string where_;
 };
 
-NodeKind node_kind(const Reader& r, const toml::table& t) {
+// The table of an element, for the keys its kind reads itself.
+class TableOfElement final : public detail::ElementTable {
+ public:
+  TableOfElement(const Reader& r, const toml::table& t) : r_(r), t_(t) {}
+  bool contains(std::string_view key) const override { return t_.contains(key); }
+  std::optional<double> number(std::string_view key) const override { return r_.number(t_, key); }
+  [[noreturn]] void fail(std::string_view key, std::string found, std::string expected) const override {
+    fail_data(r_.at(t_, key), std::move(found), std::move(expected));
+  }
+
+ private:
+  const Reader& r_;
+  const toml::table& t_;
+};
+
+// The kind named by t's 'kind', from the registry's table of kinds.
+template <class Element>
+const Element& element_kind(const Reader& r, const toml::table& t, std::span<const Element* const> kinds) {
   const std::string kind = r.text(t, "kind");
-  if (kind == "chamber") return NodeKind::chamber;
-  if (kind == "capacitor") return NodeKind::capacitor;
-  if (kind == "viscoelastic") return NodeKind::viscoelastic;
-  fail_data(r.at(t, "kind"), "kind = \"" + kind + "\"", "\"chamber\", \"capacitor\" or \"viscoelastic\"");
+  std::string names;
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    if (kinds[i]->kind() == kind) return *kinds[i];
+    names += (i == 0 ? "" : i + 1 == kinds.size() ? " or " : ", ") + ("\"" + std::string(kinds[i]->kind()) + "\"");
+  }
+  fail_data(r.at(t, "kind"), "kind = \"" + kind + "\"", names);
 }
 
-BranchKind branch_kind(const Reader& r, const toml::table& t) {
-  const std::string kind = r.text(t, "kind");
-  if (kind == "resistor") return BranchKind::resistor;
-  if (kind == "valve") return BranchKind::valve;
-  if (kind == "inductor") return BranchKind::inductor;
-  fail_data(r.at(t, "kind"), "kind = \"" + kind + "\"", "\"resistor\", \"valve\" or \"inductor\"");
+// The keys an element's table may have: the common ones, then its kind's.
+template <class Element>
+std::vector<std::string_view> element_keys(const Element& kind, std::vector<std::string_view> first,
+                                           const std::vector<std::string_view>& last) {
+  std::vector<std::string_view> keys = std::move(first);
+  for (const auto& value : kind.values()) keys.push_back(value.key);
+  for (auto key : kind.other_keys()) keys.push_back(key);
+  keys.insert(keys.end(), last.begin(), last.end());
+  return keys;
+}
+
+// A node's keys after its kind's: its BCG coordinate and its initial state.
+std::vector<std::string_view> node_state_keys(const detail::NodeElement& kind) {
+  if (kind.takes_initial_pressure()) return {"y_cm", "initial_pressure_mmHg", "initial_volume_ml"};
+  return {"y_cm", "initial_volume_ml"};
+}
+
+template <class Element>
+std::vector<ElementValue> element_values(const Reader& r, const toml::table& t, const Element& kind,
+                                         const Parameters& parameters) {
+  std::vector<ElementValue> values;
+  for (const auto& value : kind.values())
+    values.push_back({std::string(value.key), r.expression(t, value.key, parameters)});
+  return values;
 }
 
 const toml::array& array_of_tables(const Reader& r, const toml::table& root, std::string_view key) {
@@ -209,17 +249,17 @@ void Circuit::validate(const Parameters& p) const {
   for (const auto& item : p.items)
     if (!std::isfinite(item.value))
       fail_data("parameter " + item.name, format_value(item.value), "a finite number");
-  auto require = [&](const Expression& e, const char* what, bool allow_zero, const std::string& element) {
+  auto require = [&](const Expression& e, std::string_view what, bool allow_zero, const std::string& element) {
     for (const auto& name : e.names) {
       const double v = p.get(name);
       if (v < 0 || (!allow_zero && v == 0))
         fail_data("parameter " + name + " (" + element + ")", name + " = " + format_value(v),
-                  std::string(allow_zero ? "a non-negative " : "a positive ") + what);
+                  std::string(allow_zero ? "a non-negative " : "a positive ") + std::string(what));
     }
     const double total = e.evaluate(p);
     if (total < 0 || (!allow_zero && total == 0))
       fail_data(element, "\"" + e.text + "\" = " + format_value(total),
-                std::string(allow_zero ? "a non-negative " : "a positive ") + what);
+                std::string(allow_zero ? "a non-negative " : "a positive ") + std::string(what));
   };
   require(period, "cycle length Tc (s)", false, "activation period");
   require(systole, "systole length (s)", false, "activation systole");
@@ -232,23 +272,19 @@ void Circuit::validate(const Parameters& p) const {
   if (ta >= tb)
     fail_data("parameter " + rise.text, "Ta = " + format_value(ta) + " s >= Tb = " + format_value(tb) + " s",
               "Ta < Tb");
-  for (const auto& n : nodes) {
-    const std::string element = "node " + n.name;
-    if (n.kind == NodeKind::chamber) {
-      require(n.diastolic_elastance, "elastance (mmHg/ml)", true, element);
-      require(n.systolic_elastance, "elastance (mmHg/ml)", true, element);
-      require(n.source, "source pressure (mmHg)", true, element);
-      require(n.activation_rate, "activation steepness", false, element);
-    } else {
-      require(n.capacitance, "capacitance (ml/mmHg)", false, element);
-      if (n.kind == NodeKind::viscoelastic) require(n.viscosity, "wall viscosity gamma (mmHg s/ml)", true, element);
+  auto require_values = [&](const auto* kind, const std::vector<ElementValue>& values, const std::string& element,
+                            const std::string& kind_name) {
+    if (!kind || kind->values().size() != values.size())
+      fail_data(element, "kind = \"" + kind_name + "\" with " + std::to_string(values.size()) + " values",
+                "a kind of the netlist format with one value per key of it");
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const detail::ValueKey& key = kind->values()[i];
+      require(values[i].expression, key.what, key.allow_zero, element);
     }
-  }
-  for (const auto& b : branches) {
-    const std::string element = "branch " + b.name;
-    require(b.resistance, "resistance (mmHg s/ml)", false, element);
-    if (b.kind == BranchKind::inductor) require(b.inductance, "inductance (mmHg s^2/ml)", false, element);
-  }
+  };
+  for (const auto& n : nodes) require_values(detail::find_node_element(n.kind), n.values, "node " + n.name, n.kind);
+  for (const auto& b : branches)
+    require_values(detail::find_branch_element(b.kind), b.values, "branch " + b.name, b.kind);
 }
 
 Circuit parse_circuit(std::string_view toml_text, const std::string& where) {
@@ -292,21 +328,11 @@ Circuit parse_circuit(std::string_view toml_text, const std::string& where) {
     const auto& t = *entry.as_table();
     Node n;
     n.name = element_name(t);
-    n.kind = node_kind(r, t);
-    if (n.kind == NodeKind::chamber) {
-      r.only_keys(t, {"name", "kind", "diastolic_elastance", "systolic_elastance", "source", "activation_rate", "y_cm",
-                      "initial_volume_ml"});
-      n.diastolic_elastance = r.expression(t, "diastolic_elastance", c.parameters);
-      n.systolic_elastance = r.expression(t, "systolic_elastance", c.parameters);
-      n.source = r.expression(t, "source", c.parameters);
-      n.activation_rate = r.expression(t, "activation_rate", c.parameters);
-    } else {
-      r.only_keys(t, {"name", "kind", "capacitance", "viscosity", "y_cm", "initial_pressure_mmHg", "initial_volume_ml"});
-      n.capacitance = r.expression(t, "capacitance", c.parameters);
-      if (n.kind == NodeKind::viscoelastic) n.viscosity = r.expression(t, "viscosity", c.parameters);
-      else if (t.contains("viscosity"))
-        fail_data(r.at(t, "viscosity"), "'viscosity' on a linear capacitor", "kind = \"viscoelastic\" for a wall viscosity");
-    }
+    const detail::NodeElement& kind = element_kind(r, t, detail::node_elements());
+    n.kind = kind.kind();
+    r.only_keys(t, element_keys(kind, {"name", "kind"}, node_state_keys(kind)));
+    n.values = element_values(r, t, kind, c.parameters);
+    kind.read_others(TableOfElement(r, t), n);
     if (auto y = r.number(t, "y_cm")) { n.in_bcg = true; n.y_cm = *y; }
     const auto volume = r.number(t, "initial_volume_ml");
     const auto pressure = r.number(t, "initial_pressure_mmHg");
@@ -314,7 +340,7 @@ Circuit parse_circuit(std::string_view toml_text, const std::string& where) {
       fail_data(r.at(t), "node " + n.name + " with both initial_volume_ml and initial_pressure_mmHg", "one of them");
     if (!volume && !pressure)
       fail_data(r.at(t), "node " + n.name + " without an initial state",
-                n.kind == NodeKind::chamber ? "initial_volume_ml" : "initial_pressure_mmHg (or initial_volume_ml)");
+                kind.takes_initial_pressure() ? "initial_pressure_mmHg (or initial_volume_ml)" : "initial_volume_ml");
     n.initial_is_volume = volume.has_value();
     n.initial_value = volume ? *volume : *pressure;
     c.nodes.push_back(std::move(n));
@@ -332,20 +358,15 @@ Circuit parse_circuit(std::string_view toml_text, const std::string& where) {
     const auto& t = *entry.as_table();
     Branch b;
     b.name = element_name(t);
-    b.kind = branch_kind(r, t);
-    if (b.kind == BranchKind::inductor)
-      r.only_keys(t, {"name", "kind", "from", "to", "resistance", "inductance", "initial_flow_ml_s"});
-    else
-      r.only_keys(t, {"name", "kind", "from", "to", "resistance"});
+    const detail::BranchElement& kind = element_kind(r, t, detail::branch_elements());
+    b.kind = kind.kind();
+    r.only_keys(t, element_keys(kind, {"name", "kind", "from", "to"}, {}));
     b.from = node_ref(t, "from");
     b.to = node_ref(t, "to");
     if (b.from == b.to) fail_data(r.at(t, "to"), "a branch from a node to itself", "two different nodes");
-    b.resistance = r.expression(t, "resistance", c.parameters);
-    if (b.kind == BranchKind::inductor) {
-      b.inductance = r.expression(t, "inductance", c.parameters);
-      b.initial_flow_ml_s = r.number(t, "initial_flow_ml_s").value_or(0.0);
-    }
-    if (b.kind == BranchKind::valve && ++valve_count > 32)
+    b.values = element_values(r, t, kind, c.parameters);
+    kind.read_others(TableOfElement(r, t), b);
+    if (kind.is_valve() && ++valve_count > 32)
       fail_data(r.at(t), "more than 32 valves", "at most 32");
     c.branches.push_back(std::move(b));
   }
@@ -366,7 +387,7 @@ Circuit parse_circuit(std::string_view toml_text, const std::string& where) {
   c.aorta = node_ref(roles, "aorta");
   if (roles.contains("pulmonary_artery")) c.pulmonary_artery = node_ref(roles, "pulmonary_artery");
   for (std::size_t v : {c.left_ventricle, c.right_ventricle})
-    if (c.nodes[v].kind != NodeKind::chamber)
+    if (c.nodes[v].kind != "chamber")
       fail_data(r.at(roles), "ventricle role on node " + c.nodes[v].name + " that is not a chamber", "a chamber node");
   c.validate(c.parameters);
   return c;

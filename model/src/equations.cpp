@@ -5,11 +5,22 @@
 #include <Eigen/Dense>
 
 #include "bcg/error.hpp"
+#include "elements/registry.hpp"
 
 namespace bcg::model::detail {
 
+namespace {
+
+std::vector<double> evaluated(const std::vector<ElementValue>& values, const Parameters& parameters) {
+  std::vector<double> out;
+  for (const auto& value : values) out.push_back(value.expression.evaluate(parameters));
+  return out;
+}
+
+}  // namespace
+
 CompiledCircuit compile(const Circuit& circuit, const Parameters& parameters) {
-  circuit.validate(parameters);
+  circuit.validate(parameters);  // also: every kind is known and has its values
   CompiledCircuit c;
   c.period = circuit.period.evaluate(parameters);
   c.systole = circuit.systole.evaluate(parameters);
@@ -17,55 +28,34 @@ CompiledCircuit compile(const Circuit& circuit, const Parameters& parameters) {
   c.fall = circuit.fall.evaluate(parameters);
   c.blood_density = circuit.blood_density.evaluate(parameters);
   for (const auto& node : circuit.nodes) {
-    CompiledCircuit::NodeValues v;
-    v.in_bcg = node.in_bcg;
-    v.y_cm = node.y_cm;
-    double initial_volume = node.initial_value;
-    if (node.kind == NodeKind::chamber) {
-      v.elastic = node.diastolic_elastance.evaluate(parameters);
-      v.elastic_active = node.systolic_elastance.evaluate(parameters);
-      v.source_active = node.source.evaluate(parameters);
-      v.chamber = static_cast<int>(c.chambers.size());
+    NodeLaw compiled = find_node_element(node.kind)->compile(evaluated(node.values, parameters), node);
+    if (compiled.activation_rate) {
+      compiled.law.activation = static_cast<int>(c.chambers.size());
       c.chambers.push_back(c.nodes.size());
-      c.activation_rates.push_back(node.activation_rate.evaluate(parameters));
-    } else {
-      const double capacitance = node.capacitance.evaluate(parameters);
-      v.elastic = 1.0 / capacitance;
-      if (node.kind == NodeKind::viscoelastic) v.viscous = node.viscosity.evaluate(parameters);
-      // Table 5 lists capacitor nodes as pressures: V = C P.
-      if (!node.initial_is_volume) initial_volume = capacitance * node.initial_value;
+      c.activation_rates.push_back(*compiled.activation_rate);
     }
-    c.initial_state.push_back(initial_volume);
-    c.nodes.push_back(v);
+    c.initial_state.push_back(compiled.initial_volume);
+    c.nodes.push_back({compiled.law, node.y_cm, node.in_bcg});
   }
   std::size_t state = c.nodes.size();
   for (const auto& branch : circuit.branches) {
-    CompiledCircuit::BranchValues v;
-    v.kind = branch.kind;
+    CompiledBranch v;
+    v.element = find_branch_element(branch.kind);
     v.from = branch.from;
     v.to = branch.to;
-    v.resistance = branch.resistance.evaluate(parameters);
-    if (branch.kind == BranchKind::inductor) {
-      v.inductance = branch.inductance.evaluate(parameters);
+    v.values = evaluated(branch.values, parameters);
+    if (v.element->has_flow_state()) {
       v.state = static_cast<int>(state++);
       c.initial_state.push_back(branch.initial_flow_ml_s);
     }
-    if (branch.kind == BranchKind::valve) {
+    if (v.element->is_valve()) {
       v.valve = static_cast<int>(c.valves.size());
       c.valves.push_back(c.branches.size());
     }
-    c.branches.push_back(v);
+    c.branches.push_back(std::move(v));
   }
   c.state_size = state;
   return c;
-}
-
-double cycle_phase(double t, double period) {
-  double phase = std::fmod(t, period);
-  if (phase < 0) phase += period;
-  const double rounding = 1e-12 * std::max(1.0, std::abs(t));
-  if (phase <= rounding || period - phase <= rounding) phase = 0.0;
-  return phase;
 }
 
 double activation(double phase_s, double q, const CompiledCircuit& c) {
@@ -86,60 +76,18 @@ void activation_and_rate(double phase_s, double q, const CompiledCircuit& c, dou
 
 namespace {
 
-bool conducts(const CompiledCircuit::BranchValues& b, std::uint32_t open_valves) {
-  if (b.kind != BranchKind::valve) return true;
-  return (open_valves >> b.valve) & 1u;
-}
-
-// Adds weight x P_node to residual row `row`.
-void add_pressure(Assembly& s, const CompiledCircuit& c, std::size_t row, double weight,
-                  std::size_t node) {
-  const auto& n = c.nodes[node];
-  if (n.viscous != 0.0) s.M.push_back({row, node, weight * n.viscous, -1});
-  s.A.push_back({row, node, -weight * n.elastic, -1});
-  if (n.chamber >= 0) {
-    s.A.push_back({row, node, -weight * n.elastic_active, n.chamber});
-    s.b.push_back({row, 0, -weight * n.source_active, n.chamber});
-  }
+bool conducts(const CompiledBranch& b, std::uint32_t open_valves) {
+  return b.valve < 0 || ((open_valves >> b.valve) & 1u);
 }
 
 }  // namespace
 
 Assembly assemble(const CompiledCircuit& c, std::uint32_t open_valves) {
   Assembly s;
+  // Each node's row starts with dV_k/dt; the branches add their flows.
   for (std::size_t k = 0; k < c.nodes.size(); ++k) s.M.push_back({k, k, 1.0, -1});
-  for (const auto& b : c.branches) {
-    // Node rows (KCL): + outflow, - inflow.
-    for (const auto& [node, sign] : {std::pair{b.from, 1.0}, std::pair{b.to, -1.0}}) {
-      if (b.kind == BranchKind::inductor) {
-        s.A.push_back({node, static_cast<std::size_t>(b.state), -sign, -1});
-      } else if (conducts(b, open_valves)) {
-        add_pressure(s, c, node, sign / b.resistance, b.from);
-        add_pressure(s, c, node, -sign / b.resistance, b.to);
-      }
-    }
-    // Inductor row (KVL): P_from - P_to - R Q - L dQ/dt.
-    if (b.kind == BranchKind::inductor) {
-      const auto row = static_cast<std::size_t>(b.state);
-      add_pressure(s, c, row, 1.0, b.from);
-      add_pressure(s, c, row, -1.0, b.to);
-      s.A.push_back({row, row, b.resistance, -1});
-      s.M.push_back({row, row, -b.inductance, -1});
-    }
-  }
+  for (const auto& b : c.branches) b.element->stamp(b, c.nodes, conducts(b, open_valves), s);
   return s;
-}
-
-std::vector<double> residual(const CompiledCircuit& c, std::uint32_t open_valves,
-                             std::span<const double> activations, std::span<const double> y,
-                             std::span<const double> yp) {
-  const Assembly s = assemble(c, open_valves);
-  std::vector<double> r(c.state_size, 0.0);
-  auto scale = [&](int chamber) { return chamber < 0 ? 1.0 : activations[chamber]; };
-  for (const auto& t : s.M) r[t.row] += t.value * yp[t.col];
-  for (const auto& t : s.A) r[t.row] -= scale(t.chamber) * t.value * y[t.col];
-  for (const auto& t : s.b) r[t.row] -= scale(t.chamber) * t.value;
-  return r;
 }
 
 // Rows of about three entries: GCC's in-order vectorised sum costs more than
@@ -213,8 +161,8 @@ const ModeSystem& ModeCache::get(std::uint32_t open_valves) {
   for (const auto& t : s.M) M(t.row, t.col) += t.value;
   std::vector<Eigen::MatrixXd> A(chambers + 1, Eigen::MatrixXd::Zero(n, n));
   std::vector<Eigen::VectorXd> b(chambers, Eigen::VectorXd::Zero(n));
-  for (const auto& t : s.A) A[t.chamber + 1](t.row, t.col) += t.value;
-  for (const auto& t : s.b) b[t.chamber](t.row) += t.value;
+  for (const auto& t : s.A) A[t.activation + 1](t.row, t.col) += t.value;
+  for (const auto& t : s.b) b[t.activation](t.row) += t.value;
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(M);
   if (!lu.isInvertible())
     fail_data("circuit", "a mass matrix M that is singular in one valve configuration",
@@ -238,22 +186,27 @@ const ModeSystem& ModeCache::get(std::uint32_t open_valves) {
       r.row_start.push_back(static_cast<std::uint32_t>(r.columns.size()));
     return r;
   };
-  // Pressure of node k: elastic y_k + viscous y'_k (+ a_c (ES y_k + U0) in a chamber).
-  // A valve's drive is the difference of two of them, with y' = G y + h substituted.
+  // A valve's drive, as its element gives it: drive = Mv y' - Av y - bv with
+  // y' = G y + h put in, i.e. D_c = Mv G_c - Av_c and d_c = Mv h_c - bv_c.
   const auto valves = static_cast<Eigen::Index>(c.valves.size());
-  auto drive_rows = [&](const Eigen::MatrixXd& G, int chamber) {
+  Assembly drives;
+  for (std::size_t v = 0; v < c.valves.size(); ++v) {
+    const auto& branch = c.branches[c.valves[v]];
+    branch.element->stamp_drive(branch, c.nodes, v, drives);
+  }
+  auto drive_rows = [&](const Eigen::MatrixXd& G, int activation) {
     Eigen::MatrixXd D = Eigen::MatrixXd::Zero(valves, n);
-    for (Eigen::Index v = 0; v < valves; ++v) {
-      const auto& branch = c.branches[c.valves[static_cast<std::size_t>(v)]];
-      for (const auto& [node, sign] : {std::pair{branch.from, 1.0}, std::pair{branch.to, -1.0}}) {
-        const auto& values = c.nodes[node];
-        const auto k = static_cast<Eigen::Index>(node);
-        if (chamber < 0) D(v, k) += sign * values.elastic;
-        else if (values.chamber == chamber) D(v, k) += sign * values.elastic_active;
-        if (values.viscous != 0.0) D.row(v) += sign * values.viscous * G.row(k);
-      }
-    }
+    for (const auto& t : drives.A)
+      if (t.activation == activation) D(t.row, t.col) -= t.value;
+    for (const auto& t : drives.M) D.row(t.row) += t.value * G.row(t.col);
     return D;
+  };
+  auto drive_constants = [&](const Eigen::VectorXd& h, int activation) {
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(valves);
+    for (const auto& t : drives.b)
+      if (t.activation == activation) d(t.row) -= t.value;
+    for (const auto& t : drives.M) d(t.row) += t.value * h(t.col);
+    return d;
   };
   auto mode = std::make_unique<ModeSystem>();
   mode->size = c.state_size;
@@ -274,38 +227,21 @@ const ModeSystem& ModeCache::get(std::uint32_t open_valves) {
     mode->G.push_back(entries(Gk));
     mode->h.push_back(entries(hk));
     mode->D.push_back(entries(drive_rows(Gk, static_cast<int>(k))));
-    Eigen::VectorXd dk = Eigen::VectorXd::Zero(valves);
-    for (Eigen::Index v = 0; v < valves; ++v) {
-      const auto& branch = c.branches[c.valves[static_cast<std::size_t>(v)]];
-      for (const auto& [node, sign] : {std::pair{branch.from, 1.0}, std::pair{branch.to, -1.0}}) {
-        const auto& values = c.nodes[node];
-        if (values.chamber == static_cast<int>(k)) dk(v) += sign * values.source_active;
-        dk(v) += sign * values.viscous * hk(static_cast<Eigen::Index>(node));
-      }
-    }
-    mode->d.push_back(entries(dk));
+    mode->d.push_back(entries(drive_constants(hk, static_cast<int>(k))));
   }
   return *modes_.emplace(open_valves, std::move(mode)).first->second;
 }
 
 void pressures(const CompiledCircuit& c, std::span<const double> activations, const double* y,
                const double* yp, double* out) {
-  for (std::size_t k = 0; k < c.nodes.size(); ++k) {
-    const auto& n = c.nodes[k];
-    double p = n.elastic * y[k] + n.viscous * yp[k];
-    if (n.chamber >= 0) p += activations[n.chamber] * (n.elastic_active * y[k] + n.source_active);
-    out[k] = p;
-  }
+  for (std::size_t k = 0; k < c.nodes.size(); ++k) out[k] = c.nodes[k].law.pressure(y[k], yp[k], activations);
 }
 
 void flows(const CompiledCircuit& c, std::uint32_t open_valves, const double* y, const double* pressure,
            double* out) {
   for (std::size_t i = 0; i < c.branches.size(); ++i) {
     const auto& b = c.branches[i];
-    if (b.kind == BranchKind::inductor)
-      out[i] = y[b.state];
-    else
-      out[i] = conducts(b, open_valves) ? (pressure[b.from] - pressure[b.to]) / b.resistance : 0.0;
+    out[i] = b.element->flow(b, conducts(b, open_valves), y, pressure);
   }
 }
 

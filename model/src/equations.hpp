@@ -1,17 +1,10 @@
 // The circuit's equations, assembled from the netlist the way Modelica and
-// svZeroDSolver do: one residual row per node (KCL) and per inductor branch
-// (KVL), written as M(sigma) y' - A(sigma, a) y - b(sigma, a) = 0 (Appendix A):
-//
-//   pressure  chamber       P = (ED + ES a(t)) V + U0 a(t)
-//             capacitor     P = V / C
-//             viscoelastic  P = V / C + gamma dV/dt
-//   flow      resistor      Q = (P_from - P_to) / R
-//             valve         Q = sigma (P_from - P_to) / R, sigma = 1 open, 0 shut
-//   node k    dV_k/dt - sum Q_in + sum Q_out = 0
-//   inductor  P_from - P_to - R Q - L dQ/dt = 0
-//
-// With the valve states fixed the system is linear in y and y', so each valve
-// configuration ("mode") is solved once for y' = G y + h and cached.
+// svZeroDSolver do: one residual row per node (KCL) and per branch whose flow
+// is an unknown (KVL), written as M(sigma) y' - A(sigma, a) y - b(sigma, a) = 0
+// (Appendix A). Each element kind gives its own terms (elements/, one file
+// per kind); this file adds them up and solves each valve configuration
+// once (elements/registry.hpp says why that holds, and what a nonlinear
+// element would need instead).
 #pragma once
 
 #include <cstdint>
@@ -21,33 +14,18 @@
 #include <vector>
 
 #include "bcg/model/circuit.hpp"
+#include "elements/element.hpp"
 
 namespace bcg::model::detail {
 
 /// The circuit with every element value evaluated.
 struct CompiledCircuit {
-  struct NodeValues {
-    double elastic = 0;         ///< 1/C, or ED for a chamber
-    double elastic_active = 0;  ///< ES (multiplies a(t))
-    double viscous = 0;         ///< gamma
-    double source_active = 0;   ///< U0 (multiplies a(t))
-    int chamber = -1;           ///< index into chambers, -1 for capacitors
-    double y_cm = 0;
-    bool in_bcg = false;
-  };
-  struct BranchValues {
-    BranchKind kind = BranchKind::resistor;
-    std::size_t from = 0, to = 0;
-    double resistance = 0, inductance = 0;
-    int state = -1;             ///< index of its flow in y (inductors)
-    int valve = -1;             ///< index into valves (valves)
-  };
-  std::vector<NodeValues> nodes;
-  std::vector<BranchValues> branches;
-  std::vector<std::size_t> chambers;       ///< node indices
-  std::vector<double> activation_rates;    ///< q per chamber
+  std::vector<CompiledNode> nodes;
+  std::vector<CompiledBranch> branches;
+  std::vector<std::size_t> chambers;       ///< node indices of the activations a_c, in order
+  std::vector<double> activation_rates;    ///< q per activation
   std::vector<std::size_t> valves;         ///< branch indices
-  std::size_t state_size = 0;              ///< nodes + inductor branches
+  std::size_t state_size = 0;              ///< nodes + branches whose flow is an unknown
   double period = 0, systole = 0, rise = 0, fall = 0, blood_density = 0;
   std::vector<double> initial_state;
 };
@@ -59,25 +37,8 @@ CompiledCircuit compile(const Circuit& circuit, const Parameters& parameters);
 double activation(double phase_s, double q, const CompiledCircuit& c);
 /// a and da/dt at once (the same tanh), as the recorder needs them.
 void activation_and_rate(double phase_s, double q, const CompiledCircuit& c, double& a, double& rate);
-/// t mod Tc, snapped to 0 within rounding of a cycle boundary.
-double cycle_phase(double t, double period);
-
-/// One entry of M, A or b; `chamber` >= 0 means "times a_chamber(t)".
-struct Term {
-  std::size_t row = 0, col = 0;
-  double value = 0;
-  int chamber = -1;
-};
-struct Assembly {
-  std::vector<Term> M, A, b;  // b uses row only
-};
 /// Bit i of open_valves: valve i conducts.
 Assembly assemble(const CompiledCircuit& c, std::uint32_t open_valves);
-
-/// M y' - A y - b, with a_c the chambers' activations.
-std::vector<double> residual(const CompiledCircuit& c, std::uint32_t open_valves,
-                             std::span<const double> activations, std::span<const double> y,
-                             std::span<const double> yp);
 
 /// y' = (G0 + sum_c a_c G_c) y + sum_c a_c h_c for one valve configuration,
 /// and each valve's drive P_from - P_to = (D0 + sum_c a_c D_c) y + sum_c a_c d_c

@@ -40,9 +40,6 @@ class Parameters {
   void set_from_text(std::string_view assignment);
 };
 
-enum class NodeKind { chamber, capacitor, viscoelastic };
-enum class BranchKind { resistor, valve, inductor };
-
 /// An element value: a sum of parameters and numbers ("RL + R1 + R2a").
 struct Expression {
   std::string text;
@@ -51,28 +48,30 @@ struct Expression {
   double evaluate(const Parameters& parameters) const;
 };
 
+/// An element value as the netlist gives it: its key and its expression.
+struct ElementValue {
+  std::string key;  ///< e.g. "capacitance"
+  Expression expression;
+};
+
+// The element kinds, their keys and equations: model/src/elements/ (one file
+// per kind, listed in registry.cpp) and the top of model/circuits/default.toml.
 struct Node {
   std::string name;
-  NodeKind kind = NodeKind::capacitor;
-  Expression capacitance;           ///< capacitor, viscoelastic: V = C P_elastic
-  Expression viscosity;             ///< viscoelastic: gamma in P = V/C + gamma dV/dt
-  Expression diastolic_elastance;   ///< chamber: E(t) = ED + ES a(t)
-  Expression systolic_elastance;
-  Expression source;                ///< chamber: U(t) = U0 a(t)
-  Expression activation_rate;       ///< chamber: q in a(t)
-  bool in_bcg = false;              ///< has a y coordinate (Table 1)
+  std::string kind = "capacitor";    ///< "chamber", "capacitor" or "viscoelastic"
+  std::vector<ElementValue> values;  ///< in the order of its kind's keys
+  bool in_bcg = false;               ///< has a y coordinate (Table 1)
   double y_cm = 0.0;
-  bool initial_is_volume = false;   ///< chambers: ml; capacitors: mmHg (volume = C P)
+  bool initial_is_volume = false;    ///< chambers: ml; capacitors: mmHg (volume = C P)
   double initial_value = 0.0;
 };
 
 struct Branch {
   std::string name;
-  BranchKind kind = BranchKind::resistor;
-  std::size_t from = 0, to = 0;     ///< node indices; positive flow goes from -> to
-  Expression resistance;
-  Expression inductance;            ///< inductor only
-  double initial_flow_ml_s = 0.0;   ///< inductor only
+  std::string kind = "resistor";     ///< "resistor", "valve" or "inductor" (a resistor-inductor)
+  std::size_t from = 0, to = 0;      ///< node indices; positive flow goes from -> to
+  std::vector<ElementValue> values;  ///< in the order of its kind's keys
+  double initial_flow_ml_s = 0.0;    ///< a flow that is an unknown (inductor)
 };
 
 struct Circuit {
