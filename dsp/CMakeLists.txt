@@ -1,8 +1,4 @@
 file(GLOB BCG_DSP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(NOT BCG_DSP_SOURCES)
-  add_library(bcg_dsp INTERFACE)
-  return()
-endif()
 add_library(bcg_dsp ${BCG_DSP_SOURCES})
 target_include_directories(bcg_dsp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
