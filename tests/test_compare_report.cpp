@@ -123,6 +123,13 @@ TEST_F(Report, IsSelfContained) {
   EXPECT_EQ(figures, 10u);
 }
 
+TEST_F(Report, CountsEveryFateTheReadmeNames) {
+  ASSERT_EQ(report_.exit_code, 0) << report_.err;
+  const std::string html = bcg::test::read_text(dir() / "report.html");
+  for (const char* fate : {"too_short", "too_long", "missing", "clipped", "amplitude", "low_correlation", "large_lag"})
+    EXPECT_NE(html.find(std::string("dropped: ") + fate), std::string::npos) << fate;
+}
+
 TEST_F(Report, RendersInHeadlessChromiumWithoutConsoleErrors) {
   ASSERT_EQ(report_.exit_code, 0) << report_.err;
   const auto browser = chromium();

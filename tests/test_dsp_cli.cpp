@@ -4,10 +4,14 @@
 // own peaks_r annotation).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "bcg/acquisition.hpp"
 #include "support.hpp"
@@ -58,6 +62,43 @@ class DspCli : public ::testing::Test {
   static bcg::test::ScratchDir* scratch_;
 };
 bcg::test::ScratchDir* DspCli::scratch_ = nullptr;
+
+TEST_F(DspCli, ABeatOverAGapInTheFileIsMissingInBeatsAndSummary) {
+  auto s = bcg::test::make_synthetic({.duration_s = 60.0, .ectopic = false, .motion_bursts = 0});
+  // 40 ms without acceleration ("nan" in the file) in the middle of the beat
+  // that starts nearest 30 s, 0.4 s from the pulse peaks that bound it.
+  const double start_s = *std::min_element(s.beat_starts_s.begin(), s.beat_starts_s.end(),
+                                           [](double a, double b) { return std::abs(a - 30) < std::abs(b - 30); });
+  const double gap_s = start_s + 0.4;
+  auto& acc = s.recording.channels[0].samples;
+  const auto gap = std::ptrdiff_t(std::lround(gap_s * s.recording.channels[0].rate_hz));
+  std::fill(acc.begin() + gap, acc.begin() + gap + 40, NAN);
+  write_csv(*scratch_ / "gap.csv", s.recording);
+  const fs::path out = *scratch_ / "gap";
+  const auto r = run_bcg({"process", (*scratch_ / "gap.csv").string(), "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  std::ifstream beats(out / "beats.csv");
+  std::string line;
+  std::getline(beats, line);  // index,start_s,end_s,length_s,status,correlation,lag_s
+  std::size_t missing = 0, clipped = 0;
+  while (std::getline(beats, line)) {
+    std::vector<std::string> fields;
+    std::stringstream row(line);
+    for (std::string field; std::getline(row, field, ',');) fields.push_back(field);
+    ASSERT_GE(fields.size(), 5u) << line;
+    clipped += fields[4] == "clipped";
+    if (fields[4] != "missing") continue;
+    ++missing;
+    EXPECT_LE(std::stod(fields[1]), gap_s) << line;
+    EXPECT_GE(std::stod(fields[2]), gap_s + 0.04) << line;
+  }
+  EXPECT_EQ(missing, 1u);
+  EXPECT_EQ(clipped, 0u);
+  const auto summary = bcg::test::read_json(out / "summary.json");
+  EXPECT_EQ(summary["beats"]["dropped"]["missing"].get<std::size_t>(), 1u);
+  EXPECT_EQ(summary["beats"]["dropped"]["clipped"].get<std::size_t>(), 0u);
+}
 
 TEST_F(DspCli, ProcessWritesTheTemplateBeatsSummaryAndConfig) {
   const fs::path out = *scratch_ / "run1";

@@ -3,7 +3,10 @@
 // lists, and the errors a user meets.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <vector>
 
 #include "bcg/dsp.hpp"
 #include "bcg/error.hpp"
@@ -138,7 +141,11 @@ TEST(DspPipeline, EachRuleGivesItsStatus) {
   // another shape (a slow bump) at 20.
   for (std::size_t i = peaks[5]; i < peaks[6]; ++i) x[i] *= 30.0;
   std::vector<std::uint8_t> clipped(n, 0);
-  clipped[peaks[10] + 400] = 1;
+  clipped[peaks[10] + 400] = bcg::dsp::sample_clipped;
+  // A gap over beat 12, and over beat 14 a gap beside a clipped sample.
+  clipped[peaks[12] + 300] = bcg::dsp::sample_missing;
+  clipped[peaks[14] + 300] = bcg::dsp::sample_missing;
+  clipped[peaks[14] + 301] = bcg::dsp::sample_clipped;
   for (std::size_t i = peaks[20]; i < peaks[21]; ++i)
     x[i] = std::exp(-std::pow((double(i - peaks[20]) / 800.0 - 0.8) / 0.1, 2));
   match_rms(x, peaks, 20, 19);
@@ -146,6 +153,8 @@ TEST(DspPipeline, EachRuleGivesItsStatus) {
   ASSERT_EQ(r.beats.size(), peaks.size() - 1);
   EXPECT_EQ(r.beats[5].status, BeatStatus::amplitude);
   EXPECT_EQ(r.beats[10].status, BeatStatus::clipped);
+  EXPECT_EQ(r.beats[12].status, BeatStatus::missing);
+  EXPECT_EQ(r.beats[14].status, BeatStatus::missing);
   EXPECT_EQ(r.beats[20].status, BeatStatus::low_correlation);
   EXPECT_EQ(r.beats[30].status, BeatStatus::too_short);
   EXPECT_EQ(r.beats[31].status, BeatStatus::too_long);
@@ -157,7 +166,7 @@ TEST(DspPipeline, EachRuleGivesItsStatus) {
     EXPECT_GT(b.correlation, 0.95);
     EXPECT_LE(std::abs(b.lag_s), 0.002);
   }
-  EXPECT_EQ(kept, r.beats.size() - 5);
+  EXPECT_EQ(kept, r.beats.size() - 7);
   EXPECT_TRUE(std::isnan(r.beats[30].correlation));
 
   // With the extra rules off, the paper's: the movement and the clipped beat stay.
@@ -166,6 +175,7 @@ TEST(DspPipeline, EachRuleGivesItsStatus) {
   paper.outliers.amplitude_rule = false;
   const auto p = bcg::dsp::build_template(x, 1000.0, clipped, peaks, paper);
   EXPECT_EQ(p.beats[10].status, BeatStatus::kept);
+  EXPECT_EQ(p.beats[12].status, BeatStatus::kept);
   EXPECT_NE(p.beats[5].status, BeatStatus::amplitude);
   EXPECT_NE(p.beats[5].status, BeatStatus::clipped);
 }
@@ -229,14 +239,97 @@ TEST(DspPipeline, BadChannelsAreRefused) {
   missing.acc_channel = "acc_z";
   EXPECT_THROW((void)bcg::dsp::run(s.recording, missing), bcg::Error);
 
-  // NaN gaps are bridged and the beats over them dropped as clipped.
+  // NaN gaps are bridged and the beats over them dropped as missing.
   auto gappy = s.recording;
   for (std::size_t i = 20000; i < 20100; ++i) gappy.channels[0].samples[i] = NAN;
   const auto r = bcg::dsp::run(gappy, {});
-  bool gap_beat_clipped = false;
+  bool gap_beat_missing = false;
   for (const auto& b : r.beats)
-    if (b.start <= 20050 && b.end >= 20050) gap_beat_clipped = b.status == BeatStatus::clipped;
-  EXPECT_TRUE(gap_beat_clipped);
+    if (b.start <= 20050 && b.end >= 20050) gap_beat_missing = b.status == BeatStatus::missing;
+  EXPECT_TRUE(gap_beat_missing);
+}
+
+// The statuses of a run, one per beat.
+std::vector<BeatStatus> statuses_of(const bcg::dsp::TemplateResult& r) {
+  std::vector<BeatStatus> statuses;
+  for (const auto& b : r.beats) statuses.push_back(b.status);
+  return statuses;
+}
+
+// A kept beat of the clean run well inside the recording, for a gap or a clipped run.
+const bcg::dsp::Beat& kept_beat_near(const bcg::dsp::TemplateResult& r, double t_s) {
+  for (const auto& b : r.beats)
+    if (b.start_s >= t_s && b.status == BeatStatus::kept) return b;
+  throw std::logic_error("no kept beat after the time asked for");
+}
+
+TEST(DspPipeline, ABeatOverMissingSamplesIsMissingAndTheOthersStayAsTheyWere) {
+  const auto s = bcg::test::make_synthetic({.duration_s = 40.0, .ectopic = false, .motion_bursts = 0});
+  const auto clean = bcg::dsp::run(s.recording, {});
+  const auto& target = kept_beat_near(clean, 20.0);
+  // 50 ms of NaN in the middle of the beat, far from both of its peaks.
+  auto gappy = s.recording;
+  const std::size_t from = target.start + (target.end - target.start) / 2 - 25;
+  for (std::size_t i = from; i < from + 50; ++i) gappy.channels[0].samples[i] = NAN;
+  const auto r = bcg::dsp::run(gappy, {});
+  ASSERT_EQ(r.beats.size(), clean.beats.size());
+  auto expected = statuses_of(clean);
+  expected[target.index] = BeatStatus::missing;
+  EXPECT_EQ(statuses_of(r), expected);
+  EXPECT_EQ(r.overall.count, clean.overall.count - 1);
+}
+
+TEST(DspPipeline, ABeatOverAClippedRunIsClippedAndOverBothMissing) {
+  const auto s = bcg::test::make_synthetic({.duration_s = 40.0, .ectopic = false, .motion_bursts = 0});
+  const auto clean = bcg::dsp::run(s.recording, {});
+  const auto& clipped_beat = kept_beat_near(clean, 15.0);
+  const auto& both_beat = kept_beat_near(clean, 25.0);
+  // A saturated amplifier's mark: 20 ms flat at the channel's largest value,
+  // in the middle of each beat; one of them has 30 ms of NaN beside it too.
+  auto marked = s.recording;
+  auto& x = marked.channels[0].samples;
+  const double top = *std::max_element(x.begin(), x.end());
+  for (const auto* b : {&clipped_beat, &both_beat}) {
+    const std::size_t middle = b->start + (b->end - b->start) / 2;
+    std::fill(x.begin() + std::ptrdiff_t(middle), x.begin() + std::ptrdiff_t(middle + 20), top);
+  }
+  const std::size_t gap = both_beat.start + (both_beat.end - both_beat.start) / 2 - 60;
+  std::fill(x.begin() + std::ptrdiff_t(gap), x.begin() + std::ptrdiff_t(gap + 30), NAN);
+  const auto r = bcg::dsp::run(marked, {});
+  auto expected = statuses_of(clean);
+  expected[clipped_beat.index] = BeatStatus::clipped;
+  expected[both_beat.index] = BeatStatus::missing;
+  EXPECT_EQ(statuses_of(r), expected);
+
+  // With the rule off, both beats go on to the later rules (the jump to the
+  // channel's top then trips the amplitude rule).
+  bcg::dsp::PipelineConfig no_marks;
+  no_marks.outliers.drop_clipped = false;
+  const auto p = bcg::dsp::run(marked, no_marks);
+  for (const auto* b : {&clipped_beat, &both_beat}) {
+    EXPECT_NE(p.beats[b->index].status, BeatStatus::missing);
+    EXPECT_NE(p.beats[b->index].status, BeatStatus::clipped);
+  }
+}
+
+TEST(DspPipeline, MissingSamplesAreNotCountedAsSaturated) {
+  // Three fifths of the acceleration NaN: more than the half of clipped
+  // samples that is refused, but none of them clipped. The beats over the
+  // gap are missing and the rest make the template.
+  const auto s = bcg::test::make_synthetic({.duration_s = 60.0, .ectopic = false, .motion_bursts = 0});
+  auto gappy = s.recording;
+  auto& x = gappy.channels[0].samples;
+  std::fill(x.begin(), x.begin() + std::ptrdiff_t(x.size() * 3 / 5), NAN);
+  const double gap_end_s = double(x.size() * 3 / 5) / gappy.channels[0].rate_hz;
+  const auto r = bcg::dsp::run(gappy, {});
+  std::size_t after_gap = 0;
+  for (const auto& b : r.beats) {
+    if (b.start_s < gap_end_s) EXPECT_EQ(b.status, BeatStatus::missing) << b.index;
+    else after_gap += b.status == BeatStatus::kept;
+  }
+  EXPECT_GE(after_gap, 20u);
+  EXPECT_EQ(r.overall.count, after_gap);
+  EXPECT_GE(bcg::test::pearson(r.overall.acc, bcg::test::true_template(800)), 0.98);
 }
 
 TEST(DspPipeline, GivenPeakTimesAreUsedAsTheyAre) {

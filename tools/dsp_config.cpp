@@ -107,7 +107,7 @@ const std::vector<Key>& keys() {
       NUMBER("ecg_search_s", reference.ecg.search_s, "R-peak search half-window"),
       NUMBER("min_beat_s", outliers.min_beat_s, "shortest beat kept"),
       NUMBER("max_beat_s", outliers.max_beat_s, "longest beat kept"),
-      BOOLEAN("drop_clipped", outliers.drop_clipped, "drop beats touching clipped samples"),
+      BOOLEAN("drop_clipped", outliers.drop_clipped, "drop beats touching clipped or missing samples"),
       BOOLEAN("amplitude_rule", outliers.amplitude_rule, "drop beats whose RMS is beyond amplitude_k robust SDs"),
       NUMBER("amplitude_k", outliers.amplitude_k, "robust SDs of the amplitude rule"),
       Key{"min_beats", Type::integer, "fewest beats within the length limits",

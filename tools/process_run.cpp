@@ -96,9 +96,8 @@ void write_process_outputs(const std::filesystem::path& dir, const std::filesyst
                           {"peaks", result.reference_peaks}};
   std::size_t kept = 0;
   nlohmann::ordered_json dropped;
-  for (auto status : {dsp::BeatStatus::too_short, dsp::BeatStatus::too_long, dsp::BeatStatus::clipped,
-                      dsp::BeatStatus::amplitude, dsp::BeatStatus::low_correlation, dsp::BeatStatus::large_lag})
-    dropped[dsp::to_string(status)] = 0;
+  for (auto status : dsp::all_beat_statuses)
+    if (status != dsp::BeatStatus::kept) dropped[dsp::to_string(status)] = 0;
   for (const auto& b : result.beats) {
     if (b.status == dsp::BeatStatus::kept) ++kept;
     else dropped[dsp::to_string(b.status)] = dropped[dsp::to_string(b.status)].get<int>() + 1;

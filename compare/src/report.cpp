@@ -24,6 +24,7 @@ const char* status_colour(dsp::BeatStatus status) {
     case dsp::BeatStatus::kept: return kept_colour;
     case dsp::BeatStatus::too_short: return "#E69F00";
     case dsp::BeatStatus::too_long: return "#56B4E9";
+    case dsp::BeatStatus::missing: return "#0072B2";
     case dsp::BeatStatus::clipped: return "#CC79A7";
     case dsp::BeatStatus::amplitude: return "#D55E00";
     case dsp::BeatStatus::low_correlation: return "#000000";
@@ -31,11 +32,6 @@ const char* status_colour(dsp::BeatStatus status) {
   }
   return "#000000";
 }
-
-constexpr dsp::BeatStatus all_statuses[] = {dsp::BeatStatus::kept,      dsp::BeatStatus::too_short,
-                                            dsp::BeatStatus::too_long,  dsp::BeatStatus::clipped,
-                                            dsp::BeatStatus::amplitude, dsp::BeatStatus::low_correlation,
-                                            dsp::BeatStatus::large_lag};
 
 std::vector<double> times(std::size_t n, double dt, double scale = 1.0) {
   std::vector<double> t(n);
@@ -49,7 +45,7 @@ std::string acc_unit(const dsp::TemplateResult& r) { return r.unit.empty() ? "ra
 
 Figure beat_timeline(const dsp::TemplateResult& r) {
   Figure f{"Beat lengths over the recording", "time [min]", "beat length [s]", {}, {}, 760, 300, true, {}, 0.0};
-  for (auto status : all_statuses) {
+  for (auto status : dsp::all_beat_statuses) {
     Series s{dsp::to_string(status), {}, {}, {}, Series::Style::points, status_colour(status), 1.0};
     for (const auto& b : r.beats)
       if (b.status == status) s.x.push_back(b.start_s / 60.0), s.y.push_back(b.length_s);
@@ -216,7 +212,7 @@ std::string beats_section(const dsp::TemplateResult& r, const std::string& timel
   std::ostringstream s;
   s << "<section id=\"beats\"><h2>Beats</h2>\n";
   std::vector<std::vector<std::string>> rows{{"detected", std::to_string(r.beats.size())}};
-  for (auto status : all_statuses)
+  for (auto status : dsp::all_beat_statuses)
     rows.push_back({status == dsp::BeatStatus::kept ? "kept" : std::string("dropped: ") + dsp::to_string(status),
                     std::to_string(counts[status])});
   rows.push_back({"median beat length (kept)", number(r.median_beat_s, "%.3f") + " s"});

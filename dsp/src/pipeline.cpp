@@ -224,10 +224,10 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   return t;
 }
 
-// NaN samples are filled linearly (for the filter) and marked as clipped.
-void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& clipped, const std::string& where) {
+// NaN samples are filled linearly (for the filter) and marked as missing.
+void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& marks, const std::string& where) {
   const std::size_t n = x.size();
-  if (clipped.size() != n) clipped.assign(n, 0);
+  if (marks.size() != n) marks.assign(n, 0);
   bool all_finite = n > 0;  // the usual case, found by a loop that vectorises
   for (double v : x) all_finite &= std::abs(v) <= std::numeric_limits<double>::max();
   if (all_finite) return;
@@ -237,7 +237,7 @@ void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& clipped, const
       if (previous + 1 < i || (previous == n && i > 0)) {
         for (std::size_t j = (previous == n ? 0 : previous + 1); j < i; ++j) {
           x[j] = previous == n ? x[i] : x[previous] + (x[i] - x[previous]) * double(j - previous) / double(i - previous);
-          clipped[j] = 1;
+          marks[j] |= sample_missing;
         }
       }
       previous = i;
@@ -246,7 +246,7 @@ void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& clipped, const
   if (previous == n) fail_data(where, "no finite sample", "a channel with data");
   for (std::size_t j = previous + 1; j < n; ++j) {
     x[j] = x[previous];
-    clipped[j] = 1;
+    marks[j] |= sample_missing;
   }
 }
 
@@ -263,6 +263,7 @@ const char* to_string(BeatStatus status) {
     case BeatStatus::kept: return "kept";
     case BeatStatus::too_short: return "too_short";
     case BeatStatus::too_long: return "too_long";
+    case BeatStatus::missing: return "missing";
     case BeatStatus::clipped: return "clipped";
     case BeatStatus::amplitude: return "amplitude";
     case BeatStatus::low_correlation: return "low_correlation";
@@ -271,13 +272,14 @@ const char* to_string(BeatStatus status) {
   return "?";
 }
 
-TemplateResult build_template(std::span<const double> filtered, double fs_hz, std::span<const std::uint8_t> clipped,
+TemplateResult build_template(std::span<const double> filtered, double fs_hz,
+                              std::span<const std::uint8_t> sample_marks,
                               std::span<const std::size_t> reference_peaks, const PipelineConfig& config) {
   check_config(config);
   const std::size_t n = filtered.size();
   const double duration = double(n) / fs_hz;
-  if (!clipped.empty() && clipped.size() != n)
-    fail_usage("clipped marks", std::to_string(clipped.size()) + " marks", std::to_string(n) + ", one per sample");
+  if (!sample_marks.empty() && sample_marks.size() != n)
+    fail_usage("sample marks", std::to_string(sample_marks.size()) + " marks", std::to_string(n) + ", one per sample");
   for (std::size_t k = 0; k < reference_peaks.size(); ++k)
     if (reference_peaks[k] >= n || (k > 0 && reference_peaks[k] <= reference_peaks[k - 1]))
       fail_data("reference peak " + std::to_string(k + 1), "sample " + std::to_string(reference_peaks[k]),
@@ -289,10 +291,11 @@ TemplateResult build_template(std::span<const double> filtered, double fs_hz, st
   result.reference_peaks = reference_peaks.size();
 
   // Step 3: beats, and the rules that need no waveform.
-  auto touches_clipped = [&](std::size_t from, std::size_t to) {  // samples from..to, both included
-    if (clipped.empty()) return false;
-    return std::any_of(clipped.begin() + static_cast<std::ptrdiff_t>(from),
-                       clipped.begin() + static_cast<std::ptrdiff_t>(to) + 1, [](std::uint8_t c) { return c != 0; });
+  auto marks_within = [&](std::size_t from, std::size_t to) {  // samples from..to, both included
+    std::uint8_t marks = 0;
+    if (sample_marks.empty()) return marks;
+    for (std::size_t i = from; i <= to; ++i) marks |= sample_marks[i];
+    return marks;
   };
   std::size_t in_range = 0;
   for (std::size_t k = 0; k + 1 < reference_peaks.size(); ++k) {
@@ -310,8 +313,12 @@ TemplateResult build_template(std::span<const double> filtered, double fs_hz, st
     else if (b.length_s > rules.max_beat_s) b.status = BeatStatus::too_long;
     else {
       ++in_range;
-      if (rules.drop_clipped && touches_clipped(b.start, b.end))
-        b.status = BeatStatus::clipped;
+      // A beat touching a gap and a clipped run is missing: over the gap the
+      // filter saw a straight line, nothing of the beat, where a clipped
+      // sample still bounds what was measured.
+      const std::uint8_t marks = rules.drop_clipped ? marks_within(b.start, b.end) : 0;
+      if (marks & sample_missing) b.status = BeatStatus::missing;
+      else if (marks & sample_clipped) b.status = BeatStatus::clipped;
     }
     result.beats.push_back(b);
   }
@@ -338,8 +345,9 @@ TemplateResult build_template(std::span<const double> filtered, double fs_hz, st
     candidates = std::move(within);
   }
   if (candidates.empty())
-    fail_data("beats", "no beat left after the clipping and amplitude rules (" + std::to_string(in_range) +
-                           " between the length limits)", "unclipped beats of ordinary amplitude");
+    fail_data("beats", "no beat left after the missing-sample, clipping and amplitude rules (" +
+                           std::to_string(in_range) + " between the length limits)",
+              "beats without missing or clipped samples, of ordinary amplitude");
 
   auto overall = average(filtered, result.beats, candidates, config);
   if (!overall)
@@ -440,6 +448,9 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
   HelperTask reference_search([&] { peaks_found = find_peaks_of_reference(); });
 
   auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
+  // acc.clipped holds sample_clipped marks (a NaN is never at the range), to
+  // which the gaps add sample_missing; clipped_fraction was counted before,
+  // so the refusal below counts saturated samples only.
   fill_gaps(acc.samples, acc.clipped, acc_where);
   check_not_flat(acc.samples, acc_where);
   if (acc.clipped_fraction > 0.5)

@@ -5,8 +5,8 @@
 //   2. reference beats from the finger-pulse peaks (or ECG R-peaks, or given
 //      peak times); each beat spans two consecutive reference peaks;
 //   3. drop beats shorter than 0.4 s or longer than 1.5 s, beats touching
-//      clipped samples, and (on by default) beats whose RMS is more than k
-//      robust SDs from the median (body movements);
+//      missing (NaN) or clipped samples, and (on by default) beats whose RMS
+//      is more than k robust SDs from the median (body movements);
 //   4. resample each beat to the median beat length, then to 0.8 s;
 //   5. make each waveform zero-mean;
 //   6. align each to the sample-wise median waveform at the peak of the
@@ -52,7 +52,7 @@ struct ReferenceConfig {
 struct OutlierConfig {
   double min_beat_s = 0.4;      ///< 150 bpm (paper)
   double max_beat_s = 1.5;      ///< 40 bpm (paper)
-  bool drop_clipped = true;     ///< a beat touching a clipped sample is not measured
+  bool drop_clipped = true;     ///< a beat touching a clipped or missing sample is not measured
   /// A body movement on the bed is tens of times the BCG and can survive the
   /// correlation test: beats whose RMS is beyond amplitude_k robust SDs
   /// (1.4826 MAD) of the median beat RMS are dropped.
@@ -89,7 +89,16 @@ struct PipelineConfig {
   bool keep_waveforms = false;
 };
 
-enum class BeatStatus { kept, too_short, too_long, clipped, amplitude, low_correlation, large_lag };
+enum class BeatStatus { kept, too_short, too_long, missing, clipped, amplitude, low_correlation, large_lag };
+
+/// Every status, in the order the rules are applied.
+inline constexpr BeatStatus all_beat_statuses[] = {
+    BeatStatus::kept,    BeatStatus::too_short, BeatStatus::too_long,        BeatStatus::missing,
+    BeatStatus::clipped, BeatStatus::amplitude, BeatStatus::low_correlation, BeatStatus::large_lag};
+
+/// A sample's marks for build_template, combined as flags.
+inline constexpr std::uint8_t sample_clipped = 1;  ///< at the sensor's or the file's range
+inline constexpr std::uint8_t sample_missing = 2;  ///< NaN in the recording, filled linearly for the filter
 
 /// "kept", "too_short", ... as written in beats.csv and summary.json.
 const char* to_string(BeatStatus status);
@@ -142,10 +151,11 @@ struct TemplateResult {
 /// The whole pipeline on a recording; channels and choices from `config`.
 TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config);
 
-/// Steps 3-8 (and epochs) on an already band-passed signal, its clipped-sample
-/// marks (empty: none) and the reference peaks (sample indices, increasing).
+/// Steps 3-8 (and epochs) on an already band-passed signal, its samples' marks
+/// (sample_clipped, sample_missing; empty: none) and the reference peaks
+/// (sample indices, increasing).
 TemplateResult build_template(std::span<const double> filtered, double fs_hz,
-                              std::span<const std::uint8_t> clipped,
+                              std::span<const std::uint8_t> sample_marks,
                               std::span<const std::size_t> reference_peaks, const PipelineConfig& config);
 
 /// The reference peaks (sample indices) of `config.reference` on `reference` (unused for kind peaks).
