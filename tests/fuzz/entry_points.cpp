@@ -22,24 +22,27 @@
 #include "study.hpp"
 
 namespace bcg::fuzz {
-namespace {
 namespace fs = std::filesystem;
 
 // The readers take paths, so each input is written to a file first: in a
 // folder of this process's own on tmpfs (no disk traffic), removed at exit.
+// The path is never destroyed: a handler registered while a static is being
+// made runs after that static's destructor, and would find it gone.
 const fs::path& scratch_dir() {
-  static const fs::path dir = [] {
+  static const fs::path* const dir = [] {
     const fs::path base = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
-    fs::path made = base / ("bcg-fuzz-" + std::to_string(::getpid()));
-    fs::create_directories(made);
+    auto* made = new fs::path(base / ("bcg-fuzz-" + std::to_string(::getpid())));
+    fs::create_directories(*made);
     std::atexit([] {
       std::error_code ec;
       fs::remove_all(scratch_dir(), ec);
     });
     return made;
   }();
-  return dir;
+  return *dir;
 }
+
+namespace {
 
 fs::path write_input(const std::string& name, std::string_view bytes) {
   const fs::path path = scratch_dir() / name;

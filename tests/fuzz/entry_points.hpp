@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <span>
 #include <string_view>
 
@@ -27,6 +28,11 @@ std::span<const EntryPoint> entry_points();
 
 /// Feeds `bytes` to the parser called `parser`; throws std::invalid_argument for an unknown name.
 Outcome run(std::string_view parser, std::string_view bytes);
+
+/// The folder the entry points write their inputs to: made on first use,
+/// removed when the process that made it exits. A child forked after that
+/// uses its parent's (and must leave by _exit, not to remove it).
+const std::filesystem::path& scratch_dir();
 
 }  // namespace bcg::fuzz
 
