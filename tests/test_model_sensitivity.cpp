@@ -66,11 +66,18 @@ TEST(SaltelliDesign, BlocksAreABWithOneColumnFromB) {
 // The closed form of the Ishigami function's variances:
 // V = a^2/8 + b pi^4/5 + b^2 pi^8/18 + 1/2, V1 = (1 + b pi^4/5)^2 / 2, V2 = a^2/8,
 // V3 = 0, VT3 = V13 = b^2 pi^8 (1/18 - 1/50).
-TEST(SobolIndices, IshigamiAtTwoToTheFourteenWithinTwoHundredths) {
+struct IshigamiIndices {
+  double V, S1[3], ST[3];
+};
+IshigamiIndices ishigami_indices() {
   const double a = 7.0, b = 0.1, p4 = std::pow(pi, 4), p8 = std::pow(pi, 8);
   const double V = a * a / 8 + b * p4 / 5 + b * b * p8 / 18 + 0.5;
   const double V1 = 0.5 * std::pow(1 + b * p4 / 5, 2), V2 = a * a / 8, V13 = b * b * p8 * (1.0 / 18 - 1.0 / 50);
-  const double S1[3] = {V1 / V, V2 / V, 0.0}, ST[3] = {(V1 + V13) / V, V2 / V, V13 / V};
+  return {V, {V1 / V, V2 / V, 0.0}, {(V1 + V13) / V, V2 / V, V13 / V}};
+}
+
+TEST(SobolIndices, IshigamiAtTwoToTheFourteenWithinTwoHundredths) {
+  const auto [V, S1, ST] = ishigami_indices();
   EXPECT_NEAR(S1[0], 0.314, 5e-4);  // the values the literature quotes
   EXPECT_NEAR(ST[2], 0.244, 5e-4);
 
@@ -88,6 +95,29 @@ TEST(SobolIndices, IshigamiAtTwoToTheFourteenWithinTwoHundredths) {
     EXPECT_LT(s.S1_conf[i], 0.05);
     EXPECT_GT(s.ST_conf[i], 0.0);
     EXPECT_LT(s.ST_conf[i], 0.05);
+  }
+}
+
+// An output far from zero (as LV EF, about 56 %, is) must not widen the
+// first-order intervals: the indices of f + 100 are those of f (the closed
+// form above). Uncentred, Saltelli's estimator gave half-widths of 1.1 to 1.9 here.
+TEST(SobolIndices, IshigamiPlusAHundredAtTwoToTheTenHasNarrowFirstOrderIntervals) {
+  const IshigamiIndices exact = ishigami_indices();
+  const std::vector<Bounds> bounds(3, {-pi, pi});
+  const auto design = saltelli_design(3, 1024);
+  const auto y = evaluate(design, bounds, ishigami);
+  std::vector<double> shifted = y;
+  for (double& v : shifted) v += 100.0;
+  const BootstrapConfig bootstrap{.resamples = 100, .confidence = 0.95, .seed = 1};
+  const auto s = sobol_indices(design, shifted, bootstrap);
+  const auto unshifted = sobol_indices(design, y, bootstrap);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(s.S1[i], exact.S1[i], 0.03) << "S" << i + 1;
+    EXPECT_NEAR(s.ST[i], exact.ST[i], 0.03) << "ST" << i + 1;
+    EXPECT_GT(s.S1_conf[i], 0.0);
+    EXPECT_LE(s.S1_conf[i], 0.1) << "S" << i + 1;
+    EXPECT_NEAR(s.S1[i], unshifted.S1[i], 1e-9);
+    EXPECT_NEAR(s.S1_conf[i], unshifted.S1_conf[i], 1e-9);
   }
 }
 

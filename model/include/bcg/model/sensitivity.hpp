@@ -99,9 +99,11 @@ struct SobolIndices {
 };
 
 /// First order V_i = mean f(B)(f(AB^i) - f(A)) (Saltelli et al. 2010, Table 2)
-/// and total E_i = mean (f(A) - f(AB^i))^2 / 2 (Jansen 1999), each over Var f;
-/// confidence half-widths by bootstrapping the blocks. NaN where fewer than
-/// two blocks are complete or the output does not vary.
+/// and total E_i = mean (f(A) - f(AB^i))^2 / 2 (Jansen 1999), each over Var f,
+/// with f centred on the mean of f(A) and f(B) (the same targets, and a
+/// narrower spread of V_i when f is far from zero); confidence half-widths by
+/// bootstrapping the blocks, each resample centred on its own mean. NaN where
+/// fewer than two blocks are complete or the output does not vary.
 SobolIndices sobol_indices(const SaltelliDesign& design, std::span<const double> outputs,
                            const BootstrapConfig& bootstrap = {});
 
