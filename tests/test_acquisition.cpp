@@ -1,5 +1,6 @@
 // acquisition: the Recording, channel lookup, units, calibration, clipping,
 // and the checks every reader shares. The readers have their own test files.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
@@ -130,7 +131,7 @@ TEST(Calibration, GAndMetresPerSecondSquaredAsTheyAreUnknownUnitsKept) {
   const auto raw = acq::to_acceleration(make_channel("bcg", "", {7.0, -2.0}));
   EXPECT_FALSE(raw.calibrated);
   EXPECT_EQ(raw.unit, "");
-  EXPECT_EQ(raw.samples, (std::vector<double>{7.0, -2.0}));
+  EXPECT_THAT(raw.samples, ::testing::ElementsAre(7.0, -2.0));
 }
 
 TEST(Calibration, SamplesAtTheSensorRangeAreClipped) {
@@ -139,7 +140,7 @@ TEST(Calibration, SamplesAtTheSensorRangeAreClipped) {
   acq::CalibrationConfig config;
   config.zero_g_offset = 0.0;
   const auto a = acq::to_acceleration(ch, config);
-  EXPECT_EQ(a.clipped, (std::vector<std::uint8_t>{0, 0, 1, 1, 0}));
+  EXPECT_THAT(a.clipped, ::testing::ElementsAre(0, 0, 1, 1, 0));
   EXPECT_DOUBLE_EQ(a.clipped_fraction, 0.4);
 }
 

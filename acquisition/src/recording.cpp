@@ -107,7 +107,7 @@ bool is_m_s2(const std::string& unit) {
   return unit == "m/s^2" || unit == "m/s2" || unit == "m/s\xC2\xB2" || unit == "m_s2";
 }
 
-void mark_range(const std::vector<double>& x, double lo, double hi, std::vector<std::uint8_t>& mask) {
+void mark_range(std::span<const double> x, double lo, double hi, std::span<std::uint8_t> mask) {
   // Within 0.1 % of the span of the limit counts as at the limit: a digitiser
   // reports its full-scale code, which a unit conversion may round.
   const double tol = 1e-3 * (hi - lo);
@@ -158,23 +158,21 @@ bool holds_either(const double* x, std::size_t n, double a, double b) {
   return found;
 }
 
-double fraction_set(const std::vector<std::uint8_t>& mask) {
+double fraction_set(std::span<const std::uint8_t> mask) {
   if (mask.empty()) return 0.0;
   return double(std::accumulate(mask.begin(), mask.end(), std::size_t(0))) / double(mask.size());
 }
 
-}  // namespace
-
-std::vector<std::uint8_t> clipped_samples(const Channel& channel) {
+// clipped_samples' marks, into `mask` (zeros, one per sample).
+void mark_clipped(const Channel& channel, std::span<std::uint8_t> mask) {
   const auto& x = channel.samples;
-  std::vector<std::uint8_t> mask = large_vector<std::uint8_t>(x.size(), 0);
-  if (x.empty()) return mask;
+  if (x.empty()) return;
   if (channel.range_min && channel.range_max && *channel.range_max > *channel.range_min) {
     mark_range(x, *channel.range_min, *channel.range_max, mask);
-    return mask;
+    return;
   }
   const auto [lo, hi] = finite_extremes(x);
-  if (!(hi > lo)) return mask;  // flat or empty: nothing to call clipped
+  if (!(hi > lo)) return;  // flat or empty: nothing to call clipped
   const std::size_t min_run =
       std::max<std::size_t>(3, std::size_t(std::lround(0.005 * channel.rate_hz)));
   // Runs at an extreme are rare: skip blocks holding none without a branch a sample.
@@ -193,6 +191,13 @@ std::vector<std::uint8_t> clipped_samples(const Channel& channel) {
     if (j - i >= min_run) std::fill(mask.begin() + std::ptrdiff_t(i), mask.begin() + std::ptrdiff_t(j), 1);
     i = j;
   }
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> clipped_samples(const Channel& channel) {
+  std::vector<std::uint8_t> mask(channel.samples.size(), 0);
+  mark_clipped(channel, mask);
   return mask;
 }
 
@@ -207,9 +212,10 @@ Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& co
 
   Acceleration out;
   out.rate_hz = channel.rate_hz;
-  out.clipped = clipped_samples(channel);
   const auto& x = channel.samples;
-  out.samples = large_vector<double>(x.size());
+  out.clipped.assign(x.size(), 0);
+  mark_clipped(channel, out.clipped);
+  out.samples.resize(x.size());
 
   if (auto volts = volts_per_unit(channel.unit)) {
     const double offset = config.zero_g_offset ? *config.zero_g_offset : median_of(x);
@@ -224,7 +230,7 @@ Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& co
     out.unit = "m/s^2";
     out.calibrated = true;
   } else {
-    out.samples = x;
+    out.samples.assign(x.begin(), x.end());
     out.unit = channel.unit;
   }
 

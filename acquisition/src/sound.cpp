@@ -341,6 +341,9 @@ std::size_t decode_frames(SNDFILE* file, sf_count_t (*read_frames)(SNDFILE*, Sam
                      "decoding more than " + frames_text(frames_read) + " of " + std::to_string(kept.size()) +
                          " channels");
     for (const auto& k : kept) {
+      // Grown as a vector grows, but into memory advised and prefaulted.
+      if (frames_read + n > k.samples->capacity())
+        reserve_large(*k.samples, std::max(2 * k.samples->capacity(), frames_read + n));
       k.samples->resize(frames_read + n);
       double* out = k.samples->data() + frames_read;
       const Sample* in = interleaved.data() + k.index;

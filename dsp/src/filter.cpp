@@ -309,7 +309,7 @@ std::vector<std::array<double, 2>> steady_state_initial(const std::vector<Sectio
 
 namespace detail {
 
-void bandpass_in_place(std::vector<double>& x, double fs_hz, const BandpassConfig& config) {
+void bandpass_in_place(std::span<double> x, double fs_hz, const BandpassConfig& config) {
   const auto sos = design_bandpass(fs_hz, config);
   if (!config.zero_phase) {
     std::vector<std::array<double, 2>> state(sos.size(), {0.0, 0.0});

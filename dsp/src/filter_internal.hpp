@@ -10,7 +10,7 @@
 namespace bcg::dsp::detail {
 
 /// bandpass() on `x` itself (x must be finite; the config is checked).
-void bandpass_in_place(std::vector<double>& x, double fs_hz, const BandpassConfig& config);
+void bandpass_in_place(std::span<double> x, double fs_hz, const BandpassConfig& config);
 
 /// bandpass() of x (which must be finite; the config is checked) into a fresh buffer.
 std::vector<double> bandpassed_copy(std::span<const double> x, double fs_hz, const BandpassConfig& config);

@@ -225,7 +225,8 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
 }
 
 // NaN samples are filled linearly (for the filter) and marked as missing.
-void fill_gaps(std::vector<double>& x, std::vector<std::uint8_t>& marks, const std::string& where) {
+template <typename Samples, typename Marks>
+void fill_gaps(Samples& x, Marks& marks, const std::string& where) {
   const std::size_t n = x.size();
   if (marks.size() != n) marks.assign(n, 0);
   bool all_finite = n > 0;  // the usual case, found by a loop that vectorises

@@ -82,12 +82,12 @@ constexpr int key_bucket_shift = 48;
 
 // The histogram of the top 16 bits of the keys; false for NaN.
 template <class Value>
-bool key_histogram(std::size_t n, Value value, std::vector<std::uint32_t>& counts) {
+bool key_histogram(std::size_t n, Value value, LargeVector<std::uint32_t>& counts) {
   // Neighbouring samples of a smooth signal share a bucket, and each
   // increment would wait for the one before: four histograms, one per
   // residue of the index mod 4, added up after.
   constexpr std::size_t lanes = 4;
-  std::vector<std::uint32_t> lane_counts = large_vector<std::uint32_t>(lanes * key_buckets, 0);
+  LargeVector<std::uint32_t> lane_counts(lanes * key_buckets, 0);
   std::size_t i = 0;
   for (; i + lanes <= n; i += lanes)
     for (std::size_t lane = 0; lane < lanes; ++lane) {
@@ -112,7 +112,7 @@ bool key_histogram(std::size_t n, Value value, std::vector<std::uint32_t>& count
 // The percentile from the histogram: the values of the bucket(s) holding
 // its ranks, gathered and ordered.
 template <class Value>
-double percentile_from_histogram(std::size_t n, Value value, const std::vector<std::uint32_t>& counts, double q) {
+double percentile_from_histogram(std::size_t n, Value value, const LargeVector<std::uint32_t>& counts, double q) {
   const double position = q / 100.0 * double(n - 1);
   const auto below = static_cast<std::size_t>(std::floor(position));
   const std::size_t last_rank = std::min(n - 1, below + 1);
@@ -121,7 +121,7 @@ double percentile_from_histogram(std::size_t n, Value value, const std::vector<s
   offset = seen;
   std::size_t last_bucket = first_bucket;
   for (seen += counts[last_bucket]; seen <= last_rank; seen += counts[++last_bucket]) {}
-  std::vector<double> gathered;
+  LargeVector<double> gathered;
   gathered.reserve(seen - offset);
   for (std::size_t i = 0; i < n; ++i) {
     const double v = value(i);
@@ -133,7 +133,7 @@ double percentile_from_histogram(std::size_t n, Value value, const std::vector<s
 
 template <class Value>
 bool percentile_streamed(std::size_t n, Value value, double q, double& result) {
-  std::vector<std::uint32_t> counts;
+  LargeVector<std::uint32_t> counts;
   if (!key_histogram(n, value, counts)) return false;
   result = percentile_from_histogram(n, value, counts, q);
   return true;
@@ -151,7 +151,7 @@ double from_key(std::uint64_t key) {
 // above which enough lie, bracket the ranks; one pass counts the distances
 // under the bracket and gathers those in it. False where an edge is not
 // finite (values near the largest double), for the general route.
-bool median_distance_from_histogram(std::span<const double> x, const std::vector<std::uint32_t>& counts, double centre,
+bool median_distance_from_histogram(std::span<const double> x, const LargeVector<std::uint32_t>& counts, double centre,
                                     double& result) {
   const std::size_t n = x.size();
   struct Bound { double distance; std::uint32_t count; };
@@ -189,7 +189,7 @@ bool median_distance_from_histogram(std::span<const double> x, const std::vector
     }
   std::size_t in_reach = 0;  // values of the buckets that can reach into [from, to]
   for (const Range& r : ranges) in_reach += r.near <= to && r.far >= from ? r.count : 0;
-  std::vector<double> gathered(in_reach);
+  LargeVector<double> gathered(in_reach);
   std::size_t under = 0, inside = 0;
   for (double v : x) {
     const double d = std::abs(v - centre);
@@ -256,7 +256,7 @@ double median(std::span<const double> x) { return percentile(x, 50.0); }
 
 double robust_sd(std::span<const double> x) {
   if (x.size() >= streamed_from) {
-    std::vector<std::uint32_t> counts;
+    LargeVector<std::uint32_t> counts;
     auto at = [x](std::size_t i) { return x[i]; };
     if (key_histogram(x.size(), at, counts)) {
       const double centre = percentile_from_histogram(x.size(), at, counts, 50.0);

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "bcg/error.hpp"
+#include "bcg/large_buffer.hpp"
 
 namespace bcg::acquisition {
 
@@ -122,10 +123,10 @@ struct CalibrationConfig {
 
 /// A channel turned into acceleration.
 struct Acceleration {
-  std::vector<double> samples;        ///< m/s^2 when calibrated, else the channel's own unit
+  LargeVector<double> samples;        ///< m/s^2 when calibrated, else the channel's own unit
   std::string unit;                   ///< "m/s^2", or the channel's own (possibly empty)
   bool calibrated = false;            ///< false: unknown unit, processed as it is
-  std::vector<std::uint8_t> clipped;  ///< 1 where the sample is at the sensor's or file's range
+  LargeVector<std::uint8_t> clipped;  ///< 1 where the sample is at the sensor's or file's range
   double clipped_fraction = 0.0;
   double rate_hz = 0.0;
 };

@@ -16,13 +16,16 @@
 #pragma once
 
 #include <cstddef>
+#include <iterator>
 #include <memory>
 #include <vector>
 
 namespace bcg {
 
-/// From this size on, a buffer is worth the advice (and its system calls).
-inline constexpr std::size_t large_buffer_from_bytes = std::size_t(1) << 20;
+/// From this size on, a buffer is worth a huge page of its own: one fault of
+/// 2 MiB costs less than 64 of 4 KiB (on the virtual machine measured, a
+/// fresh 4 KiB page cost 5-20 us to touch, a 2 MiB one about 125 us).
+inline constexpr std::size_t large_buffer_from_bytes = std::size_t(256) << 10;
 
 /// `bytes` of memory, not initialised: from large_buffer_from_bytes on, whole
 /// 2 MiB pages aligned to 2 MiB and advised for huge pages; below, from
@@ -40,12 +43,17 @@ void advise_large_buffer(void* data, std::size_t bytes) noexcept;
 /// written whole.
 void prefault_large_buffer(void* data, std::size_t bytes) noexcept;
 
-/// Reserves room for n values in `values` (empty, or about to be refilled)
-/// and prefaults it: for a long signal about to be written whole.
+/// Reserves room for n values in `values`, prefaulted before anything is
+/// written there (the values it holds are moved after): for a long signal
+/// about to be written whole, or grown.
 template <typename T, typename Allocator>
 void reserve_large(std::vector<T, Allocator>& values, std::size_t n) {
-  values.reserve(n);
-  prefault_large_buffer(values.data(), n * sizeof(T));
+  if (n <= values.capacity()) return;
+  std::vector<T, Allocator> room(values.get_allocator());
+  room.reserve(n);
+  prefault_large_buffer(room.data(), n * sizeof(T));
+  room.insert(room.end(), std::make_move_iterator(values.begin()), std::make_move_iterator(values.end()));
+  values.swap(room);
 }
 
 /// n copies of `value` in memory prefaulted as reserve_large does.
@@ -73,6 +81,11 @@ struct LargeBufferAllocator {
 struct ReleaseLarge {
   void operator()(void* data) const noexcept { release_large(data); }
 };
+/// A vector in memory from allocate_large: for the long signals that bcg
+/// makes itself (an acceleration, its marks, histograms of a night).
+template <typename T>
+using LargeVector = std::vector<T, LargeBufferAllocator<T>>;
+
 /// An array from allocate_large, released when it goes.
 template <typename T>
 using LargeArray = std::unique_ptr<T[], ReleaseLarge>;
