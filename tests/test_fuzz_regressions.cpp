@@ -10,12 +10,14 @@
 // is replayed, and fails here until it has an entry point and inputs.
 #include <gtest/gtest.h>
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstring>
 #include <exception>
@@ -77,10 +79,13 @@ constexpr long allowed_growth_kib = 256 * 1024;
 // half a second under ASan. (The largest peaks are near 15 MiB, 27 under ASan.)
 constexpr unsigned allowed_seconds = 60;
 
-long peak_rss_kib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss;
+// The resident memory now (not the high-water mark, which a forked child
+// inherits from its parent's past).
+long current_rss_kib() {
+  long pages_total = 0, pages_resident = 0;
+  std::ifstream statm("/proc/self/statm");
+  statm >> pages_total >> pages_resident;
+  return pages_resident * (::sysconf(_SC_PAGESIZE) / 1024);
 }
 
 // How one input's replay ended, in a child process of its own: ru_maxrss is
@@ -108,8 +113,11 @@ void write_all(int fd, const void* data, std::size_t size) {
 
 [[noreturn]] void replay_in_child(int report_fd, const std::string& parser, const std::string& bytes) {
   // What the child inherited counts in its RSS from the start; report it first.
-  const long inherited_kib = peak_rss_kib();
+  const long inherited_kib = current_rss_kib();
   write_all(report_fd, &inherited_kib, sizeof inherited_kib);
+  // A group of its own: a process it forks (the MAT reader's trial read) holds
+  // the report pipe too, and is stopped with it if the deadline passes.
+  ::setpgid(0, 0);
   ::alarm(allowed_seconds);
   int code = threw_code;
   try {
@@ -139,10 +147,25 @@ Replay replay(const std::string& parser, const fs::path& input) {
     ::close(channel[0]);
     replay_in_child(channel[1], parser, bytes);
   }
+  (void)::setpgid(child, child);  // as the child does itself: whichever runs first
   ::close(channel[1]);
   std::string report;
   char buffer[4096];
+  // The child's alarm does not reach a process it forked, which keeps the
+  // pipe open: past the deadline the whole group is stopped from here.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(allowed_seconds + 5);
+  bool overdue = false;
   for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    pollfd readable{channel[0], POLLIN, 0};
+    const int ready = left.count() > 0 ? ::poll(&readable, 1, int(left.count())) : 0;
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) {
+      overdue = true;
+      ::kill(-child, SIGKILL);
+      ::kill(child, SIGKILL);
+      break;
+    }
     const ssize_t n = ::read(channel[0], buffer, sizeof buffer);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
@@ -160,7 +183,7 @@ Replay replay(const std::string& parser, const fs::path& input) {
   }
   r.peak_growth_kib = usage.ru_maxrss - inherited_kib;
   if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+  if (WIFSIGNALED(status)) r.signal = overdue ? SIGALRM : WTERMSIG(status);
   return r;
 }
 

@@ -44,9 +44,23 @@ bool advised_for_huge_pages(std::uintptr_t at) {
 
 bool kernel_has_huge_pages() { return std::filesystem::exists("/sys/kernel/mm/transparent_hugepage/enabled"); }
 
+// Under AddressSanitizer a large buffer is exactly its size, from malloc.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool address_sanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool address_sanitizer = true;
+#else
+constexpr bool address_sanitizer = false;
+#endif
+#else
+constexpr bool address_sanitizer = false;
+#endif
+
 }  // namespace
 
 TEST(LargeBuffer, ALargeOneSitsOnWholeHugePagesAdvisedForThem) {
+  if (address_sanitizer) GTEST_SKIP() << "AddressSanitizer: buffers of their exact size";
   constexpr std::size_t bytes = 5'000'000;  // a 10-minute channel and a half
   void* data = bcg::allocate_large(bytes);
   EXPECT_EQ(address(data) % huge_page, 0u);
@@ -82,13 +96,22 @@ TEST(LargeBuffer, AnImpossibleSizeThrowsBadAlloc) {
 }
 
 TEST(LargeBuffer, AVectorOfTheAllocatorHoldsItsValues) {
-  std::vector<double, bcg::LargeBufferAllocator<double>> samples(3'000'000);
+  bcg::LargeVector<double> samples(3'000'000);
   for (std::size_t i = 0; i < samples.size(); ++i) samples[i] = double(i);
-  EXPECT_EQ(address(samples.data()) % huge_page, 0u);
   EXPECT_EQ(samples[2'999'999], 2'999'999.0);
   auto matrix = bcg::large_array<double>(700 * 800);
   matrix[700 * 800 - 1] = 4.0;
-  EXPECT_EQ(address(matrix.get()) % huge_page, 0u);
+  if (!address_sanitizer) {
+    EXPECT_EQ(address(samples.data()) % huge_page, 0u);
+    EXPECT_EQ(address(matrix.get()) % huge_page, 0u);
+  }
+  // Grown: the values kept, in new room.
+  std::vector<double> grown(1000, 0.5);
+  bcg::reserve_large(grown, 400'000);
+  EXPECT_GE(grown.capacity(), 400'000u);
+  ASSERT_EQ(grown.size(), 1000u);
+  EXPECT_EQ(grown.back(), 0.5);
+  EXPECT_THROW(bcg::LargeBufferAllocator<double>().allocate(SIZE_MAX / 4), std::bad_array_new_length);
 }
 
 // Memory from elsewhere: only its whole huge pages are advised (advice on a
@@ -96,7 +119,7 @@ TEST(LargeBuffer, AVectorOfTheAllocatorHoldsItsValues) {
 TEST(LargeBuffer, MemoryFromElsewhereIsAdvisedOnItsWholeHugePagesOnly) {
   if (!kernel_has_huge_pages()) GTEST_SKIP() << "a kernel without transparent huge pages";
   std::vector<double> channel;
-  channel.reserve(1'500'000);  // 12 MB: malloc maps it on its own, unaligned
+  channel.reserve(1'500'000);  // 12 MB from malloc: in general not aligned to a huge page
   const std::uintptr_t begin = address(channel.data()), end = begin + 12'000'000;
   const std::uintptr_t first_whole = (begin + huge_page - 1) & ~(huge_page - 1);
   const std::uintptr_t last_whole = (end & ~(huge_page - 1)) - 1;

@@ -324,8 +324,7 @@ ParsedRows parse_rows_in_parts(const RowLayout& layout, const TextLines& lines, 
   std::vector<std::vector<double>> columns(column_count);
   const auto size_columns = [&](std::size_t from) {
     for (std::size_t c = from; c < column_count; c += 2) {
-      columns[c].reserve(room);
-      prepare_fresh_memory(columns[c]);
+      reserve_large(columns[c], room);
       columns[c].resize(room);
     }
   };

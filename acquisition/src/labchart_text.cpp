@@ -237,8 +237,7 @@ class LabChartReader {
       require_memory(std::uint64_t(reserve_rows) * count * sizeof(double), where(path_),
                      "about " + std::to_string(reserve_rows) + " rows of " + std::to_string(count) + " channels");
       for (auto& c : channels_) {
-        c.samples.reserve(reserve_rows);
-        prepare_fresh_memory(c.samples);
+        reserve_large(c.samples, reserve_rows);
       }
     } else {
       for (auto& c : channels_) c.block_starts.push_back(c.samples.size());

@@ -38,13 +38,6 @@ void apply_sidecar(Recording& recording, const std::filesystem::path& path, cons
 /// True when the first bytes of a text file are a LabChart text export's header.
 bool looks_like_labchart_text(std::string_view head);
 
-/// A sample vector's reserved capacity, about to be filled front to back:
-/// advised and faulted in at once (bcg/large_buffer.hpp says why).
-template <typename Allocator>
-void prepare_fresh_memory(std::vector<double, Allocator>& samples) {
-  prefault_large_buffer(samples.data(), samples.capacity() * sizeof(double));
-}
-
 /// A file's bytes, in memory from allocate_large: not zero-filled first.
 class FileBytes {
  public:

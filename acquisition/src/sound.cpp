@@ -324,7 +324,7 @@ struct KeptChannel {
 // block. Returns the frames decoded.
 template <typename Sample>
 std::size_t decode_frames(SNDFILE* file, sf_count_t (*read_frames)(SNDFILE*, Sample*, sf_count_t),
-                          std::size_t channels, const std::vector<KeptChannel>& kept,
+                          std::size_t channels, const std::vector<KeptChannel>& kept, std::uint64_t claimed_frames,
                           const std::filesystem::path& path) {
   const std::size_t chunk_frames = std::max<std::size_t>(1, (std::size_t(1) << 16) / channels);
   std::vector<Sample> interleaved(chunk_frames * channels);
@@ -341,9 +341,13 @@ std::size_t decode_frames(SNDFILE* file, sf_count_t (*read_frames)(SNDFILE*, Sam
                      "decoding more than " + frames_text(frames_read) + " of " + std::to_string(kept.size()) +
                          " channels");
     for (const auto& k : kept) {
-      // Grown as a vector grows, but into memory advised and prefaulted.
-      if (frames_read + n > k.samples->capacity())
-        reserve_large(*k.samples, std::max(2 * k.samples->capacity(), frames_read + n));
+      // Grown as a vector grows, at most to the header's claim once past
+      // what the file could hold uncompressed, into memory prefaulted first.
+      if (frames_read + n > k.samples->capacity()) {
+        std::size_t room = 2 * k.samples->capacity();
+        if (claimed_frames > frames_read + n) room = std::min<std::size_t>(room, std::size_t(claimed_frames));
+        reserve_large(*k.samples, std::max(room, frames_read + n));
+      }
       k.samples->resize(frames_read + n);
       double* out = k.samples->data() + frames_read;
       const Sample* in = interleaved.data() + k.index;
@@ -422,14 +426,13 @@ Recording read_sound(const std::filesystem::path& path, const ReadOptions& optio
   require_memory(reserve_frames * kept.size() * sizeof(double), path.string(),
                  "holding " + frames_text(reserve_frames) + " of " + std::to_string(kept.size()) + " channels");
   for (const auto& k : kept) {
-    k.samples->reserve(std::size_t(reserve_frames));
-    prepare_fresh_memory(*k.samples);
+    reserve_large(*k.samples, std::size_t(reserve_frames));
   }
   // Float files are read as stored and widened here, exactly as libsndfile
   // would, without its pass through a double buffer.
   const std::size_t frames_read = (info.format & SF_FORMAT_SUBMASK) == SF_FORMAT_FLOAT
-                                      ? decode_frames<float>(file.get(), sf.readf_float, channels, kept, path)
-                                      : decode_frames<double>(file.get(), sf.readf_double, channels, kept, path);
+                                      ? decode_frames<float>(file.get(), sf.readf_float, channels, kept, claimed_frames, path)
+                                      : decode_frames<double>(file.get(), sf.readf_double, channels, kept, claimed_frames, path);
   const int error = sf.error(file.get());
 
   const bool data_cut_short = claim && claim->offset + claim->bytes > file_size;

@@ -18,6 +18,13 @@ void write_sound_file(const std::filesystem::path& path, std::span<const std::sp
   for (const auto& channel : channels)
     if (channel.size() != frames)
       fail_usage(path.string(), "channels of different lengths", "channels of " + std::to_string(frames) + " samples");
+  if (rate_hz <= 0) fail_usage(path.string(), "a rate of " + std::to_string(rate_hz) + " Hz", "a positive rate");
+  if (flac && !(how.full_scale > 0 && std::isfinite(how.full_scale)))
+    fail_usage(path.string(), "a full scale of " + std::to_string(how.full_scale), "a positive, finite full scale");
+  if (flac)  // an integer code has no NaN
+    for (const auto& channel : channels)
+      if (std::any_of(channel.begin(), channel.end(), [](double v) { return !std::isfinite(v); }))
+        fail_usage(path.string(), "a sample that is not a finite number", "finite samples for 24-bit FLAC");
   SF_INFO info{};
   info.samplerate = rate_hz;
   info.channels = int(count_of_channels);

@@ -186,11 +186,13 @@ struct Estimate {
 // The first order is taken on outputs centred on the mean m of f(A) and f(B):
 // mean (f(B) - m)(f(AB^i) - f(A)). Subtracting a constant changes only the
 // term m mean (f(AB^i) - f(A)), whose expectation is zero, so the estimator
-// keeps its target; but uncentred, that term's spread grows with the output's
-// mean (LV EF, about 56 %, had a 95 % half-width of 1.2 for S1 = 0.69 at
-// N = 1024). Jansen's total and the variance do not change. m is the mean of the blocks in `which`, so each bootstrap resample
-// centres on its own mean: the bootstrap repeats the whole estimator,
-// centring included, as the point estimate does it on all the blocks.
+// keeps its target (m estimated from the same blocks adds a bias of about
+// (ST - S1) / 2N, 1e-4 here); uncentred, that term's spread grows with the
+// output's mean (LV EF, about 56 %, had a 95 % half-width of 1.2 for
+// S1 = 0.69 at N = 1024). Jansen's total and the variance do not change.
+// m is the mean of the blocks in `which`, so each bootstrap resample centres
+// on its own mean: the bootstrap repeats the whole estimator, centring
+// included, as the point estimate does it on all the blocks.
 Estimate estimate(const std::vector<Block>& blocks, std::span<const std::size_t> which, std::size_t k) {
   const double n = static_cast<double>(which.size());
   // Var f over A and B together, as SALib takes it (population variance).

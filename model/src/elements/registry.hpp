@@ -17,9 +17,10 @@
 //
 // Modes: with the valve states fixed, every element above is linear in y and
 // y', so each valve configuration ("mode") is one linear system
-// M y' = A(a) y + b(a), solved once for y' = G y + h (and for the valves'
-// drives as functions of y, the root functions of the integrator) and cached
-// by ModeCache; the integrator only multiplies by G between valve switches.
+// M y' = A(a) y + b(a), solved once for y' = (G0 + sum_c a_c G_c) y +
+// sum_c a_c h_c (a_c the chambers' activations; likewise the valves' drives,
+// the root functions of the integrator) and cached by ModeCache; between
+// valve switches the integrator only evaluates that sparse form.
 //
 // A nonlinear element (a compliance whose P(V) is not a line, a valve whose
 // resistance depends on the pressure across it) does not fit that: its terms

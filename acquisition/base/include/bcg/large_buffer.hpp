@@ -5,9 +5,11 @@
 // a virtual machine that can cost more than the parsing or filtering that
 // fills the page. A large buffer is therefore advised for transparent huge
 // pages (MADV_HUGEPAGE on the whole 2 MiB pages it holds), which fault once
-// per 2 MiB where the kernel allows it. This is advice on the buffer alone:
-// nothing else in the process changes, and nothing changes where the kernel
-// declines (THP "never", another kernel).
+// per 2 MiB where the kernel allows it. This is advice on the memory of the
+// buffer alone (malloc may later reuse it for other blocks, still advised);
+// no setting of the process changes, and nothing changes where the kernel
+// declines (THP "never", another kernel). Under AddressSanitizer a buffer is
+// exactly its size from malloc, so that an overrun is caught.
 //
 //   bcg::LargeArray<double> matrix = bcg::large_array<double>(beats * samples);
 //   std::vector<double, bcg::LargeBufferAllocator<double>> scratch(n);
@@ -16,8 +18,11 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <iterator>
 #include <memory>
+#include <new>
+#include <type_traits>
 #include <vector>
 
 namespace bcg {
@@ -48,6 +53,7 @@ void prefault_large_buffer(void* data, std::size_t bytes) noexcept;
 /// about to be written whole, or grown.
 template <typename T, typename Allocator>
 void reserve_large(std::vector<T, Allocator>& values, std::size_t n) {
+  static_assert(std::is_nothrow_move_constructible_v<T>, "a move that throws would leave `values` half moved");
   if (n <= values.capacity()) return;
   std::vector<T, Allocator> room(values.get_allocator());
   room.reserve(n);
@@ -65,17 +71,23 @@ std::vector<T> large_vector(std::size_t n, const T& value = T()) {
   return values;
 }
 
-/// The standard allocator's part, in memory from allocate_large: for scratch
-/// and interim vectors.
+/// An allocator for standard containers, from allocate_large: for the
+/// vectors of long signals and their scratch.
 template <typename T>
 struct LargeBufferAllocator {
   using value_type = T;
   LargeBufferAllocator() = default;
   template <typename U>
-  LargeBufferAllocator(const LargeBufferAllocator<U>&) {}
-  T* allocate(std::size_t n) { return static_cast<T*>(allocate_large(n * sizeof(T))); }
+  LargeBufferAllocator(const LargeBufferAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    if (n > SIZE_MAX / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(allocate_large(n * sizeof(T)));
+  }
   void deallocate(T* data, std::size_t) noexcept { release_large(data); }
-  friend bool operator==(const LargeBufferAllocator&, const LargeBufferAllocator&) { return true; }
+  template <typename U>
+  friend bool operator==(const LargeBufferAllocator&, const LargeBufferAllocator<U>&) noexcept {
+    return true;  // stateless: any one frees what another allocated
+  }
 };
 
 struct ReleaseLarge {
@@ -93,6 +105,8 @@ using LargeArray = std::unique_ptr<T[], ReleaseLarge>;
 /// n values of a trivial type, not initialised. Throws std::bad_alloc.
 template <typename T>
 LargeArray<T> large_array(std::size_t n) {
+  static_assert(std::is_trivially_default_constructible_v<T>);
+  if (n > SIZE_MAX / sizeof(T)) throw std::bad_array_new_length();
   return LargeArray<T>(static_cast<T*>(allocate_large((n ? n : 1) * sizeof(T))));
 }
 
