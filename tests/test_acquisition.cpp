@@ -26,7 +26,7 @@ acq::Channel make_channel(std::string name, std::string unit, std::vector<double
   acq::Channel c;
   acq::detail::name_channel(c, name);
   if (!unit.empty()) c.unit = unit;
-  c.samples = std::move(samples);
+  c.samples.assign(samples.begin(), samples.end());
   c.rate_hz = rate;
   return c;
 }
@@ -227,7 +227,7 @@ TEST(TimeColumn, GapOrJitterBeyondOnePercentNamesTheLine) {
     EXPECT_NE(std::string(e.what()).find("x.csv:6"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("1 %"), std::string::npos) << e.what();
   }
-  EXPECT_THROW((void)acq::detail::rate_from_times({0.0, 0.001, 0.001}, "x.csv", 2), bcg::Error);
+  EXPECT_THROW((void)acq::detail::rate_from_times(std::vector<double>{0.0, 0.001, 0.001}, "x.csv", 2), bcg::Error);
 }
 
 TEST(Read, MissingEmptyAndDirectoryAreBadData) {

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -191,7 +192,7 @@ struct LabChartExport {
   }
 };
 
-void expect_samples(const std::vector<double>& got, const std::vector<double>& expected, std::size_t from) {
+void expect_samples(std::span<const double> got, const std::vector<double>& expected, std::size_t from) {
   ASSERT_GE(got.size(), from + expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) ASSERT_EQ(got[from + i], expected[i]) << "sample " << from + i;
 }
@@ -757,7 +758,7 @@ TEST(MatBadInput, V4HeaderClaimingMoreThanTheFileIsRefused) {
 
 // ---- the real recordings -------------------------------------------------------------
 
-double sum_of(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
+double sum_of(std::span<const double> v) { return std::accumulate(v.begin(), v.end(), 0.0); }
 
 TEST(MatRealData, DorsoventralLeft1) {
   BCG_REQUIRE_REAL_DATA(real);

@@ -91,7 +91,8 @@ double rms(const std::vector<double>& x) {
   return std::sqrt(s / double(x.size()));
 }
 
-double median(std::vector<double> x) {
+double median(std::span<const double> samples) {
+  std::vector<double> x(samples.begin(), samples.end());
   std::nth_element(x.begin(), x.begin() + std::ptrdiff_t(x.size() / 2), x.end());
   return x[x.size() / 2];
 }

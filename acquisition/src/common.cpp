@@ -150,7 +150,7 @@ LoadedText::LoadedText(const std::filesystem::path& path, bool checksum) {
   progress_.finish();
 }
 
-double median_step(const std::vector<double>& t) {
+double median_step(std::span<const double> t) {
   if (t.size() < 2) return 0.0;
   std::vector<double, LargeBufferAllocator<double>> steps(t.size() - 1);
   for (std::size_t i = 0; i < steps.size(); ++i) steps[i] = t[i + 1] - t[i];
@@ -159,7 +159,7 @@ double median_step(const std::vector<double>& t) {
   return *middle;
 }
 
-double rate_from_times(const std::vector<double>& t, const std::filesystem::path& path, std::size_t first_line,
+double rate_from_times(std::span<const double> t, const std::filesystem::path& path, std::size_t first_line,
                        double step) {
   if (t.size() < 2)
     fail_data(where(path, first_line), std::to_string(t.size()) + " time value(s)",
@@ -185,12 +185,12 @@ double rate_from_times(const std::vector<double>& t, const std::filesystem::path
   return rate_of_regular_times(t);
 }
 
-double rate_of_regular_times(const std::vector<double>& t) {
+double rate_of_regular_times(std::span<const double> t) {
   // The mean step over the whole column is the better estimate once regular.
   return double(t.size() - 1) / (t.back() - t.front());
 }
 
-double rate_from_times(const std::vector<double>& t, const std::filesystem::path& path, std::size_t first_line) {
+double rate_from_times(std::span<const double> t, const std::filesystem::path& path, std::size_t first_line) {
   return rate_from_times(t, path, first_line, median_step(t));
 }
 

@@ -136,7 +136,7 @@ void name_from_header(Channel& channel, const std::string& header) {
 
 // Linear interpolation of every channel onto t0 + k (tn - t0) / (n - 1),
 // k = 0 .. n-1: the same number of samples at the mean rate.
-void resample_onto_regular_grid(const std::vector<double>& t, std::vector<std::vector<double>*> channels) {
+void resample_onto_regular_grid(std::span<const double> t, std::vector<LargeVector<double>*> channels) {
   const std::size_t n = t.size();
   const double span = t.back() - t.front();
   std::vector<std::size_t> left(n);
@@ -149,7 +149,7 @@ void resample_onto_regular_grid(const std::vector<double>& t, std::vector<std::v
     weight[k] = std::clamp((tk - t[j]) / (t[j + 1] - t[j]), 0.0, 1.0);
   }
   for (auto* x : channels) {
-    std::vector<double> y(n);
+    LargeVector<double> y(n);
     for (std::size_t k = 0; k < n; ++k) {
       const double a = (*x)[left[k]], b = (*x)[left[k] + 1];
       y[k] = weight[k] == 0.0 ? a : weight[k] == 1.0 ? b : a + (b - a) * weight[k];
@@ -191,7 +191,7 @@ struct StepRange {
   }
 };
 
-StepRange step_range(const std::vector<double>& t, std::size_t from, std::size_t to) {
+StepRange step_range(std::span<const double> t, std::size_t from, std::size_t to) {
   StepRange range;
   if (from == 0 && to > 0) range.missing = std::isnan(t[0]);
   for (std::size_t i = std::max<std::size_t>(from, 1); i < to; ++i) {
@@ -329,7 +329,7 @@ Recording read_delimited(const std::filesystem::path& path, LoadedText& text, co
   double rate = 0.0;
   if (has_time) {
     const std::string& time_name = names[time_column];
-    std::vector<double> t = std::move(columns[time_column]);
+    LargeVector<double> t = std::move(columns[time_column]);
     if (time_unit != 1.0)
       for (double& v : t) v *= time_unit;
     // One pass with no branch to take (in two halves at once where the rows
@@ -368,7 +368,7 @@ Recording read_delimited(const std::filesystem::path& path, LoadedText& text, co
     }
     if (increasing && !regular && options.resample_irregular) {
       rate = rate_of_regular_times(t);
-      std::vector<std::vector<double>*> signals;
+      std::vector<LargeVector<double>*> signals;
       for (std::size_t c = 0; c < column_count; ++c)
         if (c != time_column) signals.push_back(&columns[c]);
       resample_onto_regular_grid(t, signals);

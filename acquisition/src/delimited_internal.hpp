@@ -91,7 +91,7 @@ void run_in_parallel(bool parallel, Here&& here, Beside&& beside) {
 
 /// The rows below the header, one column each, and the line of each row.
 struct ParsedRows {
-  std::vector<std::vector<double>> columns;
+  std::vector<LargeVector<double>> columns;
   RowLines row_lines;
   bool in_parallel = false;  ///< parsed in parts by two threads: a large file, whose later passes split too
 };

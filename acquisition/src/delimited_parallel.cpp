@@ -98,7 +98,7 @@ constexpr std::size_t most_parts = 256;
 // columns (sized beforehand for every line), remembering each row's line.
 class RowParser {
  public:
-  RowParser(const RowLayout& layout, std::vector<std::vector<double>>& columns, std::size_t first_row,
+  RowParser(const RowLayout& layout, std::vector<LargeVector<double>>& columns, std::size_t first_row,
             std::size_t lines)
       : layout_(layout), room_(lines) {
     for (auto& column : columns) columns_.push_back(column.data() + first_row);
@@ -242,7 +242,7 @@ class RowParser {
 
 // The columns cut to the rows parsed; their memory too when the rows are
 // less than half the room (a double-spaced file), at the cost of a copy.
-void fit_columns(std::vector<std::vector<double>>& columns, std::size_t rows) {
+void fit_columns(std::vector<LargeVector<double>>& columns, std::size_t rows) {
   for (auto& column : columns) {
     column.resize(rows);
     if (rows < column.capacity() / 2) column.shrink_to_fit();
@@ -321,7 +321,7 @@ ParsedRows parse_rows_in_parts(const RowLayout& layout, const TextLines& lines, 
   }
   require_memory(std::uint64_t(room) * column_count * sizeof(double), where(path),
                  std::to_string(room) + " rows of " + std::to_string(column_count) + " columns");
-  std::vector<std::vector<double>> columns(column_count);
+  std::vector<LargeVector<double>> columns(column_count);
   const auto size_columns = [&](std::size_t from) {
     for (std::size_t c = from; c < column_count; c += 2) {
       reserve_large(columns[c], room);

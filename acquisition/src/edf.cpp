@@ -168,9 +168,9 @@ void read_header_facts(const edf_hdr_struct& h, Metadata& metadata) {
     if (auto text = trimmed(value); !text.empty()) metadata.other[key] = text;
 }
 
-std::vector<double> read_signal(const std::filesystem::path& path, int handle, int signal,
+LargeVector<double> read_signal(const std::filesystem::path& path, int handle, int signal,
                                 const std::string& name, long long count) {
-  std::vector<double> samples(static_cast<std::size_t>(count));
+  LargeVector<double> samples(static_cast<std::size_t>(count));
   constexpr long long chunk = 1 << 20;
   for (long long done = 0; done < count;) {
     const int n = int(std::min(chunk, count - done));

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -134,19 +135,19 @@ std::string where(const std::filesystem::path& path, std::size_t line = 0);
 /// The sample rate a column of times in seconds implies: 1 / median step.
 /// Throws when times do not increase, or a step departs from the median by
 /// more than 1 % (a gap or jitter); `first_line` numbers the first time's line.
-double rate_from_times(const std::vector<double>& times_s, const std::filesystem::path& path,
+double rate_from_times(std::span<const double> times_s, const std::filesystem::path& path,
                        std::size_t first_line);
 /// The same with the median step already known.
-double rate_from_times(const std::vector<double>& times_s, const std::filesystem::path& path,
+double rate_from_times(std::span<const double> times_s, const std::filesystem::path& path,
                        std::size_t first_line, double median_step);
 
 /// The mean rate of at least two increasing times, (n - 1) / (last - first):
 /// what rate_from_times gives once its checks pass.
-double rate_of_regular_times(const std::vector<double>& times_s);
+double rate_of_regular_times(std::span<const double> times_s);
 
 /// The median of the steps between consecutive times (the upper one of an
 /// even count); 0 for fewer than two times.
-double median_step(const std::vector<double>& times);
+double median_step(std::span<const double> times);
 
 /// Gives the channel the alias its unit suffix implies, and that unit when the
 /// channel has none yet.

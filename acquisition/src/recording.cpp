@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <utility>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -65,7 +66,7 @@ namespace {
 // values' range finds the bin that holds the middle rank, and only that
 // bin's values are selected from. The bin of a value never decreases as the
 // value grows, so the answer is exact.
-double median_of(const std::vector<double>& values) {
+double median_of(std::span<const double> values) {
   std::size_t count = 0;
   double lo = INFINITY, hi = -INFINITY;
   for (const double v : values)
@@ -81,7 +82,7 @@ double median_of(const std::vector<double>& values) {
     const double at = (v - lo) * scale;
     return at >= double(bins - 1) ? bins - 1 : at > 0.0 ? std::size_t(at) : 0;
   };
-  std::vector<std::size_t> histogram(bins, 0);
+  LargeVector<std::size_t> histogram(bins, 0);
   for (const double v : values)
     if (std::isfinite(v)) ++histogram[bin_of(v)];
   std::size_t rank = count / 2, bin = 0;
@@ -117,7 +118,7 @@ void mark_range(std::span<const double> x, double lo, double hi, std::span<std::
 // The smallest and largest finite samples (+inf and -inf when there are none).
 // NaN and infinities fail the magnitude test; SSE2's min and max keep their
 // second operand when the first is not smaller or larger, as the scalar loop.
-std::pair<double, double> finite_extremes(const std::vector<double>& x) {
+std::pair<double, double> finite_extremes(std::span<const double> x) {
   constexpr double largest = std::numeric_limits<double>::max();
   double lo = INFINITY, hi = -INFINITY;
   std::size_t i = 0;

@@ -315,7 +315,7 @@ std::string frames_text(std::uint64_t frames) { return std::to_string(frames) + 
 // A channel to decode and the vector its samples go to.
 struct KeptChannel {
   std::size_t index;  // in the file's frames
-  std::vector<double>* samples;
+  LargeVector<double>* samples;
 };
 
 // Decodes every frame in blocks of about 64 k samples (large enough to

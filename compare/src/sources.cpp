@@ -15,10 +15,10 @@ std::vector<double> last_cycle_of(const std::vector<double>& series, const model
   return {first, first + std::ptrdiff_t(range.count)};
 }
 
-// The named column of a CSV the program wrote, as read back by acquisition.
-const std::vector<double>& column(const acquisition::Recording& csv, const char* name, const char* expected) {
+// The named column of a CSV the program wrote (one cycle), as read back by acquisition.
+std::vector<double> column(const acquisition::Recording& csv, const char* name, const char* expected) {
   for (const auto& c : csv.channels)
-    if (c.name == name) return c.samples;
+    if (c.name == name) return {c.samples.begin(), c.samples.end()};
   std::string found;
   for (const auto& c : csv.channels) found += (found.empty() ? "" : ",") + c.name;
   fail_data(csv.source.string(), "columns " + found, std::string("the columns of ") + expected);
@@ -52,9 +52,9 @@ Cycle read_template_csv(const std::filesystem::path& path, double mass_kg) {
       fail_data(path.string(), "a template in the sensor's own units (the recording was not calibrated)",
                 "acc_m_s2: process the recording with its sensitivity (dsp.sensitivity_mV_per_g) and a channel in V "
                 "or mV, so that f_A = M a can be formed");
-  const auto& acc = column(csv, "acc_m_s2", layout);
-  const auto& vel = column(csv, "vel_m_s", layout);
-  const auto& disp = column(csv, "disp_m", layout);
+  const auto acc = column(csv, "acc_m_s2", layout);
+  const auto vel = column(csv, "vel_m_s", layout);
+  const auto disp = column(csv, "disp_m", layout);
   for (const auto* series : {&acc, &vel, &disp})
     for (double v : *series)
       if (!std::isfinite(v)) fail_data(path.string(), "a sample that is not a finite number", layout);
@@ -73,7 +73,7 @@ Cycle read_simulation_csv(const std::filesystem::path& path, const dsp::Bandpass
   const auto csv = acquisition::read(path, options);
   const char* layout = "a simulation.csv of bcg simulate (time_s, ..., fD_g_cm, fV_g_cm_s, fA_dyne, ...)";
   const double dt_s = 1.0 / csv.channels.front().rate_hz;
-  const auto& fA = column(csv, "fA_dyne", layout);
+  const auto fA = column(csv, "fA_dyne", layout);
   const double cycle_s = double(fA.size()) * dt_s;
   if (!(cycle_s >= 0.3 && cycle_s <= 3.0))
     fail_data(path.string(), std::to_string(fA.size()) + " rows spanning " + std::to_string(cycle_s) + " s",

@@ -435,7 +435,7 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
     // The channel itself unless it has gaps to fill: the detector band-passes
     // it into the one copy it needs.
     std::span<const double> reference = ref_channel.samples;
-    std::vector<double> filled;
+    LargeVector<double> filled;
     if (std::any_of(reference.begin(), reference.end(), [](double v) { return !std::isfinite(v); })) {
       filled = ref_channel.samples;
       std::vector<std::uint8_t> gaps;

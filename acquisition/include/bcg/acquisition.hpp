@@ -38,7 +38,7 @@ struct Channel {
   std::vector<std::string> aliases;  ///< other names it answers to ("acc_y" for "acc_y_V")
   std::string unit;                  ///< "V", "mV", "g", "m/s^2", "mmHg", ...; empty when unknown
   double rate_hz = 0.0;
-  std::vector<double> samples;       ///< NaN where the file has no value
+  LargeVector<double> samples;       ///< NaN where the file has no value
   /// The recording range in `unit`, when the file states it (LabChart Range=,
   /// rangemin/rangemax, EDF physical min/max). Samples at the range are clipped.
   std::optional<double> range_min, range_max;

@@ -17,6 +17,7 @@
 //   bcg::reserve_large(channel.samples, n);  // then push_back n samples
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <iterator>
@@ -97,6 +98,14 @@ struct ReleaseLarge {
 /// makes itself (an acceleration, its marks, histograms of a night).
 template <typename T>
 using LargeVector = std::vector<T, LargeBufferAllocator<T>>;
+
+/// The values of a LargeVector and of a vector with another allocator
+/// compared element by element (samples as read against samples expected).
+template <typename T, typename Allocator>
+  requires(!std::is_same_v<Allocator, LargeBufferAllocator<T>>)
+bool operator==(const LargeVector<T>& a, const std::vector<T, Allocator>& b) {
+  return std::equal(a.begin(), a.end(), b.begin(), b.end());
+}
 
 /// An array from allocate_large, released when it goes.
 template <typename T>
