@@ -134,6 +134,6 @@ TEST(LargeBuffer, MemoryFromElsewhereIsAdvisedOnItsWholeHugePagesOnly) {
 
   std::vector<double> small;
   small.reserve(1000);
-  bcg::advise_large_buffer(small.data(), 8000);  // below large_buffer_from_bytes: nothing
+  bcg::prefault_large_buffer(small.data(), 8000);  // below large_buffer_from_bytes: nothing
   EXPECT_FALSE(advised_for_huge_pages(address(small.data())));
 }

@@ -321,12 +321,12 @@ void bandpass_in_place(std::span<double> x, double fs_hz, const BandpassConfig& 
   filter_zero_phase(sos, pad, x.data(), x.data(), x.size());
 }
 
-std::vector<double> bandpassed_copy(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
+LargeVector<double> bandpassed_copy(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
   const auto sos = design_bandpass(fs_hz, config);
   const std::size_t pad = config.zero_phase ? zero_phase_pad(sos) : 0;
   if (config.zero_phase) check_zero_phase_length(x.size(), pad, config.order);
-  // Prefaulted: on a virtual machine the faults of 4 KiB pages were most of a filter's time.
-  std::vector<double> y = large_vector<double>(x.size());
+  // On huge pages: on a virtual machine the faults of 4 KiB pages were most of a filter's time.
+  LargeVector<double> y(x.size());
   if (config.zero_phase) {
     filter_zero_phase(sos, pad, x.data(), y.data(), x.size());
   } else {
@@ -341,7 +341,8 @@ std::vector<double> bandpassed_copy(std::span<const double> x, double fs_hz, con
 std::vector<double> bandpass(std::span<const double> x, double fs_hz, const BandpassConfig& config) {
   check_config(fs_hz, config);
   check_finite(x);
-  return detail::bandpassed_copy(x, fs_hz, config);
+  const auto y = detail::bandpassed_copy(x, fs_hz, config);
+  return {y.begin(), y.end()};
 }
 
 std::vector<double> bandpass_periodic(std::span<const double> one_period, double fs_hz,

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bcg/dsp/filter.hpp"
+#include "bcg/large_buffer.hpp"
 
 namespace bcg::dsp::detail {
 
@@ -13,6 +14,6 @@ namespace bcg::dsp::detail {
 void bandpass_in_place(std::span<double> x, double fs_hz, const BandpassConfig& config);
 
 /// bandpass() of x (which must be finite; the config is checked) into a fresh buffer.
-std::vector<double> bandpassed_copy(std::span<const double> x, double fs_hz, const BandpassConfig& config);
+LargeVector<double> bandpassed_copy(std::span<const double> x, double fs_hz, const BandpassConfig& config);
 
 }  // namespace bcg::dsp::detail

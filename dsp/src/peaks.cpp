@@ -108,7 +108,7 @@ std::vector<std::size_t> ecg_r_peaks_of(std::span<const double> ecg, double fs_h
                                                  .zero_phase = true});
   const std::size_t n = band.size();
   // Derivative (central difference, numpy.gradient), squared.
-  std::vector<double> energy(n);
+  LargeVector<double> energy(n);
   for (std::size_t i = 0; i < n; ++i) {
     const double d = i == 0 ? band[1] - band[0]
                    : i + 1 == n ? band[n - 1] - band[n - 2]
@@ -117,9 +117,9 @@ std::vector<std::size_t> ecg_r_peaks_of(std::span<const double> ecg, double fs_h
   }
   // Centred moving-window integration: no delay to undo.
   const auto half = static_cast<std::size_t>(std::round(config.integration_s * fs_hz / 2));
-  std::vector<double> prefix(n + 1, 0.0);
+  LargeVector<double> prefix(n + 1, 0.0);
   for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + energy[i];
-  std::vector<double> integrated(n);
+  LargeVector<double> integrated(n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t lo = i > half ? i - half : 0, hi = std::min(n, i + half + 1);
     integrated[i] = (prefix[hi] - prefix[lo]) / double(hi - lo);

@@ -33,8 +33,7 @@ void advise_inner(void* data, std::size_t bytes, std::uintptr_t alignment, int a
   if (end > begin) (void)::madvise(reinterpret_cast<void*>(begin), end - begin, advice);
 }
 
-}  // namespace
-
+// Huge pages for the whole 2 MiB pages inside [data, data + bytes).
 void advise_large_buffer(void* data, std::size_t bytes) noexcept {
 #if defined(MADV_HUGEPAGE)
   if (data && bytes >= large_buffer_from_bytes) advise_inner(data, bytes, huge_page, MADV_HUGEPAGE);
@@ -43,6 +42,8 @@ void advise_large_buffer(void* data, std::size_t bytes) noexcept {
   (void)bytes;
 #endif
 }
+
+}  // namespace
 
 void prefault_large_buffer(void* data, std::size_t bytes) noexcept {
   if (!data || bytes < large_buffer_from_bytes) return;

@@ -13,7 +13,7 @@
 //
 //   bcg::LargeArray<double> matrix = bcg::large_array<double>(beats * samples);
 //   std::vector<double, bcg::LargeBufferAllocator<double>> scratch(n);
-//   std::vector<double> filtered = bcg::large_vector<double>(n);
+//   bcg::LargeVector<double> filtered(n);
 //   bcg::reserve_large(channel.samples, n);  // then push_back n samples
 #pragma once
 
@@ -40,13 +40,9 @@ void* allocate_large(std::size_t bytes);
 void release_large(void* data) noexcept;
 
 /// Advises the whole 2 MiB pages inside [data, data + bytes), not yet
-/// touched, for huge pages: for memory that came from elsewhere (a vector's
-/// reserved capacity). Nothing below large_buffer_from_bytes.
-void advise_large_buffer(void* data, std::size_t bytes) noexcept;
-
-/// The same, then faults the pages in with one call (MADV_POPULATE_WRITE,
-/// Linux 5.14) rather than one fault per page: for a buffer about to be
-/// written whole.
+/// touched, for huge pages, then faults the pages in with one call
+/// (MADV_POPULATE_WRITE, Linux 5.14) rather than one fault per page: for
+/// memory about to be written whole. Nothing below large_buffer_from_bytes.
 void prefault_large_buffer(void* data, std::size_t bytes) noexcept;
 
 /// Reserves room for n values in `values`, prefaulted before anything is
@@ -61,15 +57,6 @@ void reserve_large(std::vector<T, Allocator>& values, std::size_t n) {
   prefault_large_buffer(room.data(), n * sizeof(T));
   room.insert(room.end(), std::make_move_iterator(values.begin()), std::make_move_iterator(values.end()));
   values.swap(room);
-}
-
-/// n copies of `value` in memory prefaulted as reserve_large does.
-template <typename T>
-std::vector<T> large_vector(std::size_t n, const T& value = T()) {
-  std::vector<T> values;
-  reserve_large(values, n);
-  values.assign(n, value);
-  return values;
 }
 
 /// An allocator for standard containers, from allocate_large: for the
