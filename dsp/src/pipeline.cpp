@@ -449,6 +449,7 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
   HelperTask reference_search([&] { peaks_found = find_peaks_of_reference(); });
 
   auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
+  static_assert(sample_clipped == 1, "acquisition marks a clipped sample with 1 (Acceleration::clipped)");
   // acc.clipped holds sample_clipped marks (a NaN is never at the range), to
   // which the gaps add sample_missing; clipped_fraction was counted before,
   // so the refusal below counts saturated samples only.
