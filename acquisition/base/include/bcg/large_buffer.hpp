@@ -12,9 +12,8 @@
 // exactly its size from malloc, so that an overrun is caught.
 //
 //   bcg::LargeArray<double> matrix = bcg::large_array<double>(beats * samples);
-//   std::vector<double, bcg::LargeBufferAllocator<double>> scratch(n);
-//   bcg::LargeVector<double> filtered(n);
-//   bcg::reserve_large(channel.samples, n);  // then push_back n samples
+//   bcg::LargeVector<double> filtered(n);     // a std::vector with this allocator
+//   bcg::reserve_large(channel.samples, n);   // then push_back n samples
 #pragma once
 
 #include <algorithm>
@@ -78,11 +77,8 @@ struct LargeBufferAllocator {
   }
 };
 
-struct ReleaseLarge {
-  void operator()(void* data) const noexcept { release_large(data); }
-};
-/// A vector in memory from allocate_large: for the long signals that bcg
-/// makes itself (an acceleration, its marks, histograms of a night).
+/// A vector in memory from allocate_large: for long signals (a recording's
+/// channels, an acceleration and its marks, a filtered copy, histograms).
 template <typename T>
 using LargeVector = std::vector<T, LargeBufferAllocator<T>>;
 
@@ -94,6 +90,9 @@ bool operator==(const LargeVector<T>& a, const std::vector<T, Allocator>& b) {
   return std::equal(a.begin(), a.end(), b.begin(), b.end());
 }
 
+struct ReleaseLarge {
+  void operator()(void* data) const noexcept { release_large(data); }
+};
 /// An array from allocate_large, released when it goes.
 template <typename T>
 using LargeArray = std::unique_ptr<T[], ReleaseLarge>;
