@@ -34,6 +34,7 @@
 
 #include <matio.h>
 
+#include "bcg/build.hpp"
 #include "support.hpp"
 
 namespace {
@@ -42,17 +43,7 @@ using bcg::test::read_text;
 using bcg::test::ScratchDir;
 using bcg::test::write_text;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool address_sanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool address_sanitizer = true;
-#else
-constexpr bool address_sanitizer = false;
-#endif
-#else
-constexpr bool address_sanitizer = false;
-#endif
+using bcg::built_with_address_sanitizer;
 
 // ---- running bcg as a child ------------------------------------------------------
 
@@ -489,7 +480,7 @@ TEST_F(Drills, InputRewrittenDuringReadsNeverCrashes) {
 // A memory limit for the child; AddressSanitizer reserves terabytes of
 // address space up front, so there ulimit -v cannot be applied.
 std::optional<rlim_t> unless_sanitized(rlim_t bytes) {
-  if (address_sanitizer) return std::nullopt;
+  if (built_with_address_sanitizer) return std::nullopt;
   return bytes;
 }
 
@@ -542,7 +533,7 @@ void make_sparse(const fs::path& path, const std::string& head, std::uint64_t si
 }
 
 TEST_F(Drills, TenGigabyteTextFileIsRefusedBeforeItIsLoaded) {
-  if (address_sanitizer) GTEST_SKIP() << "ulimit -v cannot be applied under AddressSanitizer";
+  if (built_with_address_sanitizer) GTEST_SKIP() << "ulimit -v cannot be applied under AddressSanitizer";
   ScratchDir dir;
   const fs::path path = dir / "huge.csv";
   // Text at the start, where the format is recognised; then a hole to 10 GiB.
@@ -584,7 +575,7 @@ TEST_F(Drills, EdfLargerThanMemoryIsRefusedBeforeReadingSamples) {
 // The headers that claim far more than their file: refused from the claim,
 // under a memory limit that any allocation of the claimed size would break.
 TEST_F(Drills, ClaimedSizesAreRefusedBeforeAllocating) {
-  if (address_sanitizer) GTEST_SKIP() << "ulimit -v cannot be applied under AddressSanitizer";
+  if (built_with_address_sanitizer) GTEST_SKIP() << "ulimit -v cannot be applied under AddressSanitizer";
   ScratchDir dir;
   // EDF: 99 999 999 records (the most its 8-byte field holds) in a file of one.
   {

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "bcg/build.hpp"
 #include "bcg/large_buffer.hpp"
 
 namespace {
@@ -44,23 +45,12 @@ bool advised_for_huge_pages(std::uintptr_t at) {
 
 bool kernel_has_huge_pages() { return std::filesystem::exists("/sys/kernel/mm/transparent_hugepage/enabled"); }
 
-// Under AddressSanitizer a large buffer is exactly its size, from malloc.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool address_sanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool address_sanitizer = true;
-#else
-constexpr bool address_sanitizer = false;
-#endif
-#else
-constexpr bool address_sanitizer = false;
-#endif
+using bcg::built_with_address_sanitizer;
 
 }  // namespace
 
 TEST(LargeBuffer, ALargeOneSitsOnWholeHugePagesAdvisedForThem) {
-  if (address_sanitizer) GTEST_SKIP() << "AddressSanitizer: buffers of their exact size";
+  if (built_with_address_sanitizer) GTEST_SKIP() << "AddressSanitizer: buffers of their exact size";
   constexpr std::size_t bytes = 5'000'000;  // a 10-minute channel and a half
   void* data = bcg::allocate_large(bytes);
   EXPECT_EQ(address(data) % huge_page, 0u);
@@ -84,13 +74,7 @@ TEST(LargeBuffer, ASmallOneComesFromMallocUnadvised) {
 
 TEST(LargeBuffer, AnImpossibleSizeThrowsBadAlloc) {
   // AddressSanitizer reports such a request as an error instead of failing it.
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "AddressSanitizer's allocator";
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-  GTEST_SKIP() << "AddressSanitizer's allocator";
-#endif
-#endif
+  if (built_with_address_sanitizer) GTEST_SKIP() << "AddressSanitizer's allocator";
   EXPECT_THROW(bcg::allocate_large(std::size_t(1) << 62), std::bad_alloc);
   EXPECT_THROW(bcg::allocate_large(SIZE_MAX - 100), std::bad_alloc);
 }
@@ -101,7 +85,7 @@ TEST(LargeBuffer, AVectorOfTheAllocatorHoldsItsValues) {
   EXPECT_EQ(samples[2'999'999], 2'999'999.0);
   auto matrix = bcg::large_array<double>(700 * 800);
   matrix[700 * 800 - 1] = 4.0;
-  if (!address_sanitizer) {
+  if (!built_with_address_sanitizer) {
     EXPECT_EQ(address(samples.data()) % huge_page, 0u);
     EXPECT_EQ(address(matrix.get()) % huge_page, 0u);
   }

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bcg/build.hpp"
 #include "mat_internal.hpp"
 #include "readers.hpp"
 
@@ -26,20 +27,9 @@ namespace {
 // (every element inflated 1032-fold, three copies of doubles, plus 512 MiB):
 // if the child dies, or its read is refused, the parent refuses the file with
 // that reason and never repeats the read without the bound.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool address_space_is_reserved = true;  // the sanitizer's shadow memory: no RLIMIT_AS
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool address_space_is_reserved = true;
-#else
-constexpr bool address_space_is_reserved = false;
-#endif
-#else
-constexpr bool address_space_is_reserved = false;
-#endif
 
 void bound_address_space(std::uint64_t file_bytes) {
-  if (address_space_is_reserved) return;
+  if (built_with_address_sanitizer) return;  // its shadow memory is reserved address space: no RLIMIT_AS
   std::uint64_t used_pages = 0;
   std::ifstream("/proc/self/statm") >> used_pages;
   const std::uint64_t page = std::uint64_t(::sysconf(_SC_PAGESIZE));

@@ -1,5 +1,7 @@
 #include "bcg/large_buffer.hpp"
 
+#include "bcg/build.hpp"
+
 #include <sys/mman.h>
 
 #include <cstdint>
@@ -11,19 +13,6 @@ namespace {
 
 constexpr std::size_t huge_page = std::size_t(2) << 20;
 
-// Rounded to whole huge pages, a buffer's tail would be memory the sanitizer
-// takes for part of it: there it is exactly its size.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool address_sanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool address_sanitizer = true;
-#else
-constexpr bool address_sanitizer = false;
-#endif
-#else
-constexpr bool address_sanitizer = false;
-#endif
 
 // madvise on the part of [data, data + bytes) aligned to `alignment`.
 void advise_inner(void* data, std::size_t bytes, std::uintptr_t alignment, int advice) noexcept {
@@ -55,7 +44,9 @@ void prefault_large_buffer(void* data, std::size_t bytes) noexcept {
 
 void* allocate_large(std::size_t bytes) {
   void* data = nullptr;
-  if (bytes >= large_buffer_from_bytes && !address_sanitizer) {
+  // Rounded to whole huge pages, a buffer's tail would be memory the sanitizer
+  // takes for part of it: there it is exactly its size.
+  if (bytes >= large_buffer_from_bytes && !built_with_address_sanitizer) {
     if (bytes > SIZE_MAX - huge_page) throw std::bad_alloc();
     // Whole huge pages: the last one would otherwise be shared with other blocks and not advised.
     const std::size_t rounded = (bytes + huge_page - 1) & ~(huge_page - 1);
