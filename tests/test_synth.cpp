@@ -14,6 +14,18 @@
 //  - FLAC against WAV: the same volts within half a 24-bit step of 4 V full
 //    scale plus float32 rounding;
 //  - determinism: two runs give identical bytes.
+//
+// With a changed model (--set, --preset, --parameters):
+//  - the sidecar's metrics: those `bcg simulate` writes for the same settings
+//    (the other command), the changed parameters as given, hfref:40 as
+//    0.6 x the default qL (the preset's definition), CO = 60 / Tc x SV
+//    (its definition), and lower LV SV and EF with a weaker heart;
+//  - Tc = 1 s: the true template is 1000 samples of the changed model's
+//    band-limited f_A / M (recomputed here), and `bcg process` measures
+//    60 bpm (within 1) and a template that is the true one resampled to 0.8 s;
+//  - ELS -25 % with qL +20 %: the processed template is closer to the changed
+//    model's true template than to the default's;
+//  - the sidecar's command, run again, gives the same bytes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -39,19 +51,29 @@ using bcg::test::ScratchDir;
 
 namespace {
 
-std::vector<double> read_template_csv(const fs::path& path) {
+// The second column of a CSV (template.csv or a true template), checking t_s = k / rate_hz.
+std::vector<double> read_template_csv(const fs::path& path, const std::string& header = "t_s,acc_m_s2",
+                                      double rate_hz = 1000.0) {
   std::istringstream in(read_text(path));
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "t_s,acc_m_s2");
+  EXPECT_EQ(line, header);
   std::vector<double> acc;
   std::size_t k = 0;
   while (std::getline(in, line)) {
     const auto comma = line.find(',');
-    EXPECT_NEAR(std::stod(line.substr(0, comma)), double(k++) / 1000.0, 1e-12);
-    acc.push_back(std::stod(line.substr(comma + 1)));
+    EXPECT_NEAR(std::stod(line.substr(0, comma)), double(k++) / rate_hz, 1e-12);
+    acc.push_back(std::stod(line.substr(comma + 1, line.find(',', comma + 1) - comma - 1)));
   }
   return acc;
+}
+
+// A periodic cycle at fractional sample position x, linearly interpolated.
+double periodic_at(const std::vector<double>& cycle, double x) {
+  const auto n = cycle.size();
+  const auto i = std::size_t(std::floor(x));
+  const double frac = x - std::floor(x);
+  return cycle[i % n] * (1 - frac) + cycle[(i + 1) % n] * frac;
 }
 
 double mean(const std::vector<double>& x) {
@@ -160,10 +182,7 @@ TEST_F(SynthRecording, TrueTemplateIsTheModelsBandLimitedFaOverMassFromThePulseD
   double peak = 0;
   for (double v : band_limited) peak = std::max(peak, std::abs(v / mass_g / 100.0));
   for (std::size_t k = 0; k < 800; ++k) {
-    const double x = (double(k) / 1000.0 + delay) * 1000.0;  // cycle samples from the cycle's start
-    const auto i = std::size_t(std::floor(x));
-    const double frac = x - std::floor(x);
-    const double fA = band_limited[i % 800] * (1 - frac) + band_limited[(i + 1) % 800] * frac;
+    const double fA = periodic_at(band_limited, (double(k) / 1000.0 + delay) * 1000.0);  // from the cycle's start
     EXPECT_NEAR(acc[k], fA / mass_g / 100.0, 1e-9 * peak) << k;
   }
 }
@@ -305,6 +324,193 @@ TEST(Synth, SampleInSamplesIsWhatTheDocumentedCommandMakes) {
   EXPECT_EQ(read_text(samples / "synthetic-10min.flac.true-template.csv"),
             read_text(dir / "synthetic-10min.flac.true-template.csv"));
   EXPECT_EQ(read_json(samples / "synthetic-10min.flac.json"), read_json(dir / "synthetic-10min.flac.json"));
+}
+
+// Recordings from the default model and from changed ones, same seed (so the
+// same pulse-transit delay), shared by the tests that only read them.
+class SynthChangedModel : public ::testing::Test {
+ protected:
+  // ELS -25 %, qL +20 %: a stiffer-contracting, weaker ventricle whose f_A differs clearly.
+  static inline const std::vector<std::string> weak_heart = {"--set", "ELS=1.03125", "--set", "qL=7.54"};
+  static inline const std::vector<std::string> slow_heart = {"--set", "Tc=1.0"};
+  static inline const std::vector<std::string> hfref = {"--preset", "hfref:40"};
+
+  static void SetUpTestSuite() {
+    dir_ = new ScratchDir;
+    auto make = [](const std::string& name, std::vector<std::string> model) {
+      std::vector<std::string> args{"synth", "--out", (*dir_ / name).string(), "--minutes", "1.5", "--seed", "4"};
+      args.insert(args.end(), model.begin(), model.end());
+      const auto result = run_bcg(args);
+      ASSERT_EQ(result.exit_code, 0) << name << ": " << result.err;
+    };
+    make("base.flac", {});
+    make("weak.flac", weak_heart);
+    make("slow.flac", slow_heart);
+    make("hfref.flac", hfref);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static fs::path file(const std::string& name) { return *dir_ / name; }
+  static nlohmann::json model_of(const std::string& recording) { return read_json(file(recording + ".json"))["model"]; }
+  // metrics.json of `bcg simulate` with these model options.
+  static nlohmann::json simulated_metrics(const std::vector<std::string>& model, const std::string& name) {
+    std::vector<std::string> args{"simulate", "--out", (*dir_ / name).string()};
+    args.insert(args.end(), model.begin(), model.end());
+    const auto result = run_bcg(args);
+    EXPECT_EQ(result.exit_code, 0) << result.err;
+    return read_json(*dir_ / name / "metrics.json");
+  }
+  static ScratchDir* dir_;
+};
+ScratchDir* SynthChangedModel::dir_ = nullptr;
+
+TEST_F(SynthChangedModel, SidecarMetricsAreThoseSimulateWritesForTheSameModel) {
+  EXPECT_EQ(model_of("base.flac")["metrics"], simulated_metrics({}, "sim-base"));
+  EXPECT_EQ(model_of("weak.flac")["metrics"], simulated_metrics(weak_heart, "sim-weak"));
+  EXPECT_EQ(model_of("slow.flac")["metrics"], simulated_metrics(slow_heart, "sim-slow"));
+  EXPECT_EQ(model_of("hfref.flac")["metrics"], simulated_metrics(hfref, "sim-hfref"));
+  EXPECT_EQ(model_of("base.flac")["circuit"], "guidoboni2019");
+
+  // The parameters named are exactly those changed, with the values given.
+  EXPECT_EQ(model_of("base.flac")["parameters"], nlohmann::json::object());
+  EXPECT_FALSE(model_of("base.flac").contains("preset"));
+  EXPECT_EQ(model_of("weak.flac")["parameters"], nlohmann::json({{"ELS", 1.03125}, {"qL", 7.54}}));
+  EXPECT_EQ(model_of("slow.flac")["parameters"], nlohmann::json({{"Tc", 1.0}}));
+  const auto failing = model_of("hfref.flac");
+  EXPECT_EQ(failing["preset"], "hfref:40");
+  ASSERT_EQ(failing["parameters"].size(), 1u);
+  EXPECT_NEAR(failing["parameters"]["qL"].get<double>(), 0.6 * 2 * std::numbers::pi, 1e-12);  // Table 3's 2 pi
+
+  // --parameters FILE (a parameters.toml) gives the same model as the --set it was written with.
+  ScratchDir again;
+  const auto result = run_bcg({"synth", "--out", (again / "weak.flac").string(), "--minutes", "1.5", "--seed", "4",
+                               "--parameters", (*dir_ / "sim-weak" / "parameters.toml").string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const auto from_file = read_json(again / "weak.flac.json")["model"];
+  EXPECT_EQ(from_file["parameters"], model_of("weak.flac")["parameters"]);
+  EXPECT_EQ(from_file["metrics"], model_of("weak.flac")["metrics"]);
+  EXPECT_EQ(read_text(again / "weak.flac"), read_text(file("weak.flac")));
+}
+
+TEST_F(SynthChangedModel, MetricsMoveAsTheChangesImply) {
+  const auto base = model_of("base.flac")["metrics"]["LV"];
+  const auto failing = model_of("hfref.flac")["metrics"]["LV"];
+  // Section IV-C, Fig. 8: lowering qL lowers the LV stroke volume and ejection fraction.
+  EXPECT_LT(failing["SV"].get<double>(), 0.95 * base["SV"].get<double>());
+  EXPECT_LT(failing["EF"].get<double>(), base["EF"].get<double>() - 3.0);
+  for (const char* recording : {"base.flac", "slow.flac"}) {  // CO = 60 / Tc x SV / 1000 (l/min)
+    const auto lv = model_of(recording)["metrics"]["LV"];
+    const double tc = read_json(file(std::string(recording) + ".json"))["mean_rr_s"].get<double>();
+    EXPECT_NEAR(lv["CO"].get<double>(), 60.0 / tc * lv["SV"].get<double>() / 1000.0, 1e-9) << recording;
+  }
+}
+
+TEST_F(SynthChangedModel, TheHeartBeatsAtTheModelsTcAndItsTemplateIsOneTcLong) {
+  const auto sidecar = read_json(file("slow.flac.json"));
+  EXPECT_EQ(sidecar["mean_rr_s"].get<double>(), 1.0);
+  EXPECT_EQ(read_json(file("base.flac.json"))["mean_rr_s"].get<double>(), 0.8);
+
+  // The true template from its definition: the Tc = 1 s model's band-limited f_A / M from the pulse delay.
+  auto parameters = bcg::model::default_circuit().parameters;
+  parameters.set("Tc", 1.0);
+  const auto sim = bcg::model::simulate(bcg::model::default_circuit(), parameters);
+  const auto range = sim.last_cycle();
+  ASSERT_EQ(range.count, 1000u);
+  const std::vector<double> cycle(sim.fA_dyne.begin() + std::ptrdiff_t(range.first),
+                                  sim.fA_dyne.begin() + std::ptrdiff_t(range.first + range.count));
+  const auto band_limited = bcg::dsp::bandpass_periodic(cycle, 1000.0);
+  const double delay = sidecar["pulse_transit_delay_s"].get<double>(), mass_g = 78.0 * 1000.0;
+  const auto truth = read_template_csv(file("slow.flac.true-template.csv"));
+  ASSERT_EQ(truth.size(), 1000u);
+  double peak = 0;
+  for (double v : truth) peak = std::max(peak, std::abs(v));
+  for (std::size_t k = 0; k < truth.size(); ++k)
+    EXPECT_NEAR(truth[k], periodic_at(band_limited, double(k) + delay * 1000.0) / mass_g / 100.0, 1e-9 * peak) << k;
+
+  // bcg process: 60 bpm, and every beat resampled to 0.8 s, the true cycle compressed by 0.8.
+  const auto run = run_bcg({"process", file("slow.flac").string(), "--out", (*dir_ / "slow-processed").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NEAR(read_json(*dir_ / "slow-processed" / "summary.json")["heart_rate_bpm"].get<double>(), 60.0, 1.0);
+  const auto measured = read_template_csv(*dir_ / "slow-processed" / "template.csv",
+                                          "t_s,acc_m_s2,acc_sd_m_s2,vel_m_s,disp_m");
+  ASSERT_EQ(measured.size(), 800u);
+  std::vector<double> compressed(800);
+  for (std::size_t j = 0; j < 800; ++j) compressed[j] = periodic_at(truth, double(j) * 1000.0 / 800.0);
+  const double r = correlation(measured, compressed);
+  RecordProperty("correlation", std::to_string(r));
+  EXPECT_GE(r, 0.95);
+}
+
+TEST_F(SynthChangedModel, ProcessedTemplateIsTheChangedModelsNotTheDefaults) {
+  const auto run = run_bcg({"process", file("weak.flac").string(), "--out", (*dir_ / "weak-processed").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto measured = read_template_csv(*dir_ / "weak-processed" / "template.csv",
+                                          "t_s,acc_m_s2,acc_sd_m_s2,vel_m_s,disp_m");
+  const auto changed = read_template_csv(file("weak.flac.true-template.csv"));
+  const auto standard = read_template_csv(file("base.flac.true-template.csv"));
+  ASSERT_EQ(measured.size(), changed.size());
+  ASSERT_EQ(measured.size(), standard.size());
+  const double with_changed = correlation(measured, changed), with_default = correlation(measured, standard);
+  RecordProperty("correlation_changed", std::to_string(with_changed));
+  RecordProperty("correlation_default", std::to_string(with_default));
+  EXPECT_GE(with_changed, 0.95);
+  EXPECT_GT(with_changed, with_default + 0.05);
+}
+
+TEST_F(SynthChangedModel, ReadsProcessesAndReportsWithTheModelInItsSidecar) {
+  const auto rec = acq::read(file("weak.flac"));
+  EXPECT_EQ(rec.metadata.other.at("sidecar.seed"), "4");
+  EXPECT_EQ(rec.metadata.subject_mass_kg, 78.0);
+  const auto report = run_bcg({"report", file("weak.flac").string(), "--out", (*dir_ / "weak-report").string()});
+  ASSERT_EQ(report.exit_code, 0) << report.err;
+  EXPECT_TRUE(fs::exists(*dir_ / "weak-report" / "report.html"));
+}
+
+TEST_F(SynthChangedModel, TheSidecarsCommandMakesTheSameRecordingAgain) {
+  const std::string command = read_json(file("weak.flac.json"))["command"];
+  EXPECT_NE(command.find("--set ELS=1.03125 --set qL=7.54"), std::string::npos) << command;
+  std::vector<std::string> words;
+  std::istringstream in(command);
+  for (std::string word; in >> word;) words.push_back(word);
+  ASSERT_GE(words.size(), 4u);
+  ASSERT_EQ(words[0], "bcg");
+  ASSERT_EQ(words[2], "--out");
+  ScratchDir again;
+  words[3] = (again / words[3]).string();
+  const auto result = run_bcg(std::vector<std::string>(words.begin() + 1, words.end()));
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_EQ(read_text(again / "weak.flac"), read_text(file("weak.flac")));
+  EXPECT_EQ(read_text(again / "weak.flac.true-template.csv"), read_text(file("weak.flac.true-template.csv")));
+}
+
+TEST(Synth, RefusedModelValuesExitOneWithOneLineAndLeaveNothing) {
+  ScratchDir dir;
+  struct Case {
+    std::vector<std::string> args;
+    std::string mentions;
+  };
+  const std::vector<Case> cases{
+      {{"--set", "nosuch=1"}, "nosuch"},
+      {{"--set", "ELS=-1"}, "ELS"},
+      {{"--set", "qL=abc"}, "'abc'"},
+      {{"--set", "Tc=inf"}, "Tc"},
+      {{"--set", "Ts=0.9"}, "Ts"},
+      {{"--set", "Tc=2.5"}, "Tc"},  // beyond the 30 bpm the synthetic pulse is drawn for
+      {{"--preset", "hfref:120"}, "hfref"},
+      {{"--parameters", (dir / "missing.toml").string()}, "missing.toml"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args{"synth", "--out", (dir / "r.flac").string(), "--minutes", "0.5"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const auto run = run_bcg(args);
+    EXPECT_EQ(run.exit_code, 1) << c.mentions << ": " << run.err;
+    EXPECT_NE(run.err.find(c.mentions), std::string::npos) << run.err;
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_TRUE(run.out.empty()) << run.out;
+  }
+  EXPECT_TRUE(fs::is_empty(dir.path()));
 }
 
 }  // namespace

@@ -1,6 +1,15 @@
 // bcg synth --out FILE: a synthetic suspended-bed recording (see synth.hpp)
 // with its sidecar FILE.json (channel names, units, full scale, what was
-// drawn) and its true template FILE.true-template.csv beside it.
+// drawn, the model and its metrics) and its true template
+// FILE.true-template.csv beside it.
+//
+// The model is the paper's circuit or one changed as for `bcg simulate`
+// (--circuit, --parameters, --preset, --set): the sidecar's "model" names
+// every parameter that differs from the circuit's defaults and holds the
+// metrics.json `bcg simulate` writes for them, so a fit on the recording can
+// be checked against known truth. The heart beats at the model's Tc on
+// average; the true template is one Tc at the model's step, in real time
+// (the processing's template is every beat resampled to 0.8 s; see synth.hpp).
 //
 // .flac stores 24-bit PCM: volts / full_scale_V as integer codes in [-1, 1),
 // the sidecar's "scale" giving full_scale_V back; .wav stores float32 volts
@@ -13,6 +22,7 @@
 #include <charconv>
 #include <cstdio>
 #include <memory>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -32,7 +42,15 @@ constexpr double flac_full_scale_V = 4.0;  // +-4 V holds the +-2 g sensor range
 struct SynthArgs {
   std::string out;
   SynthConfig config;
+  ModelOptions model;
   bool force = false;
+};
+
+// The model the recording was made from: what is needed to check a fit against it.
+struct TrueModel {
+  model::Circuit circuit;
+  model::Parameters parameters;
+  model::Simulation simulation;
 };
 
 // One output file, written under a hidden temporary name beside its final one.
@@ -99,11 +117,11 @@ void write_text(const fs::path& path, const std::string& text) {
     fail_data(path.string(), "a file that cannot be written", "a writable place for --out");
 }
 
-std::string template_csv(const std::vector<double>& acc_m_s2) {
+std::string template_csv(const std::vector<double>& acc_m_s2, double rate_hz) {
   std::string out = "t_s,acc_m_s2\n";
   char buffer[64];
   for (std::size_t k = 0; k < acc_m_s2.size(); ++k) {
-    auto end = std::to_chars(buffer, buffer + sizeof buffer, double(k) / SynthFacts::rate_hz).ptr;
+    auto end = std::to_chars(buffer, buffer + sizeof buffer, double(k) / rate_hz).ptr;
     *end++ = ',';
     end = std::to_chars(end, buffer + sizeof buffer, acc_m_s2[k]).ptr;  // shortest exact round trip
     *end++ = '\n';
@@ -112,8 +130,46 @@ std::string template_csv(const std::vector<double>& acc_m_s2) {
   return out;
 }
 
+// A command-line word as a POSIX shell reads it back: bare when safe, else in single quotes.
+std::string shell_word(const std::string& word) {
+  const bool bare = !word.empty() && std::all_of(word.begin(), word.end(), [](unsigned char c) {
+    return std::isalnum(c) || std::string_view("%+,-./:=@_").find(char(c)) != std::string_view::npos;
+  });
+  if (bare) return word;
+  std::string quoted = "'";
+  for (char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+// The command that makes the same files again (the output named by its file name).
+std::string synth_command(const SynthArgs& args) {
+  std::string command = "bcg synth --out " + shell_word(fs::path(args.out).filename().string()) + " --minutes " +
+                        nlohmann::json(args.config.minutes).dump() + " --seed " + std::to_string(args.config.seed) +
+                        " --mass-kg " + nlohmann::json(args.config.mass_kg).dump();
+  const ModelOptions& m = args.model;
+  if (!m.circuit_file.empty()) command += " --circuit " + shell_word(m.circuit_file);
+  if (!m.parameters_file.empty()) command += " --parameters " + shell_word(m.parameters_file);
+  if (!m.preset.empty()) command += " --preset " + shell_word(m.preset);
+  for (const auto& assignment : m.sets) command += " --set " + shell_word(assignment);
+  return command;
+}
+
+// The truth a fit is checked against: the parameters changed from the
+// circuit's defaults (in circuit order) and the metrics `bcg simulate` writes.
+nlohmann::ordered_json model_json(const SynthArgs& args, const TrueModel& truth) {
+  nlohmann::ordered_json j;
+  j["circuit"] = truth.circuit.name;
+  j["parameters"] = nlohmann::ordered_json::object();
+  for (const auto& p : truth.parameters.items)
+    if (const auto* standard = truth.circuit.parameters.find(p.name); !standard || standard->value != p.value)
+      j["parameters"][p.name] = p.value;
+  if (!args.model.preset.empty()) j["preset"] = args.model.preset;
+  j["metrics"] = metrics_json(truth.simulation.metrics);
+  return j;
+}
+
 nlohmann::ordered_json sidecar_json(const SynthArgs& args, const SynthRecording& rec, bool flac,
-                                    const fs::path& template_path) {
+                                    const fs::path& template_path, const TrueModel& truth) {
   const auto& f = rec.facts;
   nlohmann::ordered_json j;
   j["channels"] = nlohmann::ordered_json::array();
@@ -126,9 +182,7 @@ nlohmann::ordered_json sidecar_json(const SynthArgs& args, const SynthRecording&
                              {"offset", 0.0},
                              {"meaning", meanings[c]}});
   j["source"] = "bcg synth: a synthetic suspended-bed recording, not a measurement";
-  j["command"] = "bcg synth --out " + fs::path(args.out).filename().string() + " --minutes " +
-                 nlohmann::json(args.config.minutes).dump() + " --seed " + std::to_string(args.config.seed) +
-                 " --mass-kg " + nlohmann::json(args.config.mass_kg).dump();
+  j["command"] = synth_command(args);
   j["seed"] = args.config.seed;
   j["minutes"] = args.config.minutes;
   j["mass_kg"] = args.config.mass_kg;
@@ -139,7 +193,7 @@ nlohmann::ordered_json sidecar_json(const SynthArgs& args, const SynthRecording&
   j["true_template"] = template_path.filename().string();
   j["template_start"] = "the finger-pulse peak";
   j["pulse_transit_delay_s"] = f.pulse_transit_delay_s;
-  j["mean_rr_s"] = SynthFacts::mean_rr_s;
+  j["mean_rr_s"] = f.mean_rr_s;
   j["respiration_hz"] = f.respiration_hz;
   j["bed_swing_hz"] = f.bed_swing_hz;
   j["noise_sd_g"] = SynthFacts::noise_sd_g;
@@ -151,6 +205,7 @@ nlohmann::ordered_json sidecar_json(const SynthArgs& args, const SynthRecording&
   j["motion_bursts"] = nlohmann::ordered_json::array();
   for (std::size_t b = 0; b < f.motion_bursts; ++b)
     j["motion_bursts"].push_back({{"start_s", f.motion_burst_starts_s[b]}, {"length_s", f.motion_burst_lengths_s[b]}});
+  j["model"] = model_json(args, truth);
   return j;
 }
 
@@ -160,6 +215,11 @@ void run_synth(const SynthArgs& args) {
   if (ext != ".flac" && ext != ".wav")
     fail_usage("--out " + args.out, "extension '" + ext + "'", ".flac (24-bit PCM) or .wav (float32)");
   const bool flac = ext == ".flac";
+  // The model is checked before any output is staged: a refused value writes nothing.
+  TrueModel truth{args.model.circuit(), {}, {}};
+  truth.parameters = args.model.parameters(truth.circuit);
+  const double period_s = truth.circuit.period.evaluate(truth.parameters);
+  check_heart_period(period_s, "parameter " + truth.circuit.period.text);
   fs::path sidecar = out, template_path = out;
   sidecar += ".json";
   template_path += ".true-template.csv";
@@ -169,13 +229,14 @@ void run_synth(const SynthArgs& args) {
   if (!out.parent_path().empty() && !fs::is_directory(out.parent_path(), ec))
     fail_usage("--out " + args.out, "a folder that does not exist", "a file in an existing folder");
 
-  const auto& circuit = model::default_circuit();
-  const auto sim = model::simulate(circuit, circuit.parameters, model::SimulationConfig{});
-  const SynthRecording rec = synthesize(args.config, filtered_last_cycle_fA(sim));
+  model::SimulationConfig simulation;  // as `bcg simulate` runs it, so the metrics are the same
+  simulation.keep_only_last_cycle = true;
+  truth.simulation = model::simulate(truth.circuit, truth.parameters, simulation);
+  const SynthRecording rec = synthesize(args.config, ModelCycle{filtered_last_cycle_fA(truth.simulation), period_s});
 
   write_sound(sound_file.path(), rec, flac);
-  write_text(sidecar_file.path(), sidecar_json(args, rec, flac, template_path).dump(2) + "\n");
-  write_text(template_file.path(), template_csv(rec.true_template_m_s2));
+  write_text(sidecar_file.path(), sidecar_json(args, rec, flac, template_path, truth).dump(2) + "\n");
+  write_text(template_file.path(), template_csv(rec.true_template_m_s2, rec.true_template_rate_hz));
   try {
     template_file.commit();
     sidecar_file.commit();
@@ -185,19 +246,23 @@ void run_synth(const SynthArgs& args) {
     sidecar_file.undo();
     throw;
   }
-  std::printf("%s: %zu channels, %.6g min at %g Hz, %zu beats (%zu ectopic), %zu motion bursts\n",
+  std::printf("%s: %zu channels, %.6g min at %g Hz, %zu beats (%zu ectopic, mean RR %.6g s), %zu motion bursts\n",
               out.string().c_str(), rec.channels.size(), args.config.minutes, SynthFacts::rate_hz, rec.facts.beats,
-              rec.facts.ectopic_beats, rec.facts.motion_bursts);
+              rec.facts.ectopic_beats, rec.facts.mean_rr_s, rec.facts.motion_bursts);
   std::printf("%s\n%s\n", sidecar.string().c_str(), template_path.string().c_str());
 }
 
 void add_synth_command(CLI::App& root) {
   auto args = std::make_shared<SynthArgs>();
-  auto* cmd = root.add_subcommand("synth", "Write a synthetic suspended-bed recording with its true BCG template");
+  auto* cmd = root.add_subcommand(
+      "synth",
+      "Write a synthetic suspended-bed recording with its true BCG template and the true model's metrics; "
+      "change the model as for simulate, e.g. --set qL=3.77 --set ELD=0.06");
   cmd->add_option("--out", args->out, "Recording to write: .flac (24-bit) or .wav (float32)")->required();
   cmd->add_option("--minutes", args->config.minutes, "Length in minutes (at most 120)")->capture_default_str();
   cmd->add_option("--seed", args->config.seed, "Seed: the same seed gives the same file")->capture_default_str();
   cmd->add_option("--mass-kg", args->config.mass_kg, "Body mass [kg]: a = f_A / M")->capture_default_str();
+  args->model.add_to(*cmd);  // the heart beats at the model's Tc on average
   cmd->add_flag("--force", args->force, "Replace existing output files");
   cmd->callback([args] { run_synth(*args); });
 }

@@ -1,6 +1,7 @@
 #include "synth.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -47,9 +48,9 @@ struct Beat {
   bool ectopic;
 };
 
-// The model's cycle (period Tc = 0.8 s, 1 kHz samples) at cycle time tau, linearly interpolated, periodic.
-double cycle_at(const std::vector<double>& cycle, double tau_s) {
-  const double x = tau_s * SynthFacts::rate_hz;
+// The model's cycle (samples at rate_hz over one period) at cycle time tau, linearly interpolated, periodic.
+double cycle_at(const std::vector<double>& cycle, double rate_hz, double tau_s) {
+  const double x = tau_s * rate_hz;
   const double floor_x = std::floor(x);
   const auto n = static_cast<long long>(cycle.size());
   long long i = static_cast<long long>(floor_x) % n;
@@ -69,13 +70,13 @@ std::vector<Beat> draw_beats(double duration_s, const SynthFacts& facts, double 
   Random random(seed, beat_stream);
   const double mayer_phase = random.uniform(0, two_pi);
   std::vector<Beat> beats;
-  double onset = -random.uniform(0, SynthFacts::mean_rr_s);
+  double onset = -random.uniform(0, facts.mean_rr_s);
   double compensatory_rr = 0;
   bool potentiated = false;
   while (onset < duration_s) {
     const double respiration = std::sin(two_pi * facts.respiration_hz * onset + respiration_phase);
     const double scatter = std::clamp(random.normal(), -3.0, 3.0);
-    const double normal_rr = SynthFacts::mean_rr_s *
+    const double normal_rr = facts.mean_rr_s *
                              (1 + 0.03 * respiration + 0.02 * std::sin(two_pi * 0.1 * onset + mayer_phase) +
                               0.01 * scatter);
     Beat beat{onset, normal_rr, 1 + 0.1 * respiration, false};
@@ -129,17 +130,30 @@ std::vector<Burst> draw_bursts(double duration_s, std::uint64_t seed) {
   return bursts;
 }
 
+// The finger pulse's shape is drawn for this RR (75 bpm) and scaled with each beat's.
+constexpr double pulse_reference_rr_s = 0.8;
+
 }  // namespace
 
-SynthRecording synthesize(const SynthConfig& config, const std::vector<double>& cycle_fA_dyne) {
+void check_heart_period(double period_s, const std::string& where) {
+  if (period_s >= SynthFacts::min_period_s && period_s <= SynthFacts::max_period_s) return;
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, period_s).ptr;  // shortest round trip
+  fail_data(where, "a cycle of " + std::string(text, end) + " s",
+            "a heart period of 0.3 to 2 s (200 to 30 bpm), the rates the synthetic pulse is drawn for");
+}
+
+SynthRecording synthesize(const SynthConfig& config, const ModelCycle& model_cycle) {
   if (!(config.minutes > 0 && config.minutes <= 120))
     fail_usage("--minutes", std::to_string(config.minutes), "a length in minutes, more than 0 and at most 120");
   if (!(config.mass_kg > 0 && config.mass_kg <= 500))
     fail_usage("--mass-kg", std::to_string(config.mass_kg), "a body mass in kg, more than 0 and at most 500");
-  const auto cycle_samples = std::size_t(std::llround(SynthFacts::mean_rr_s * SynthFacts::rate_hz));
-  if (cycle_fA_dyne.size() != cycle_samples)
-    fail_data("model cycle", std::to_string(cycle_fA_dyne.size()) + " samples",
-              std::to_string(cycle_samples) + " (Tc = 0.8 s at 1 kHz)");
+  check_heart_period(model_cycle.period_s, "model cycle");
+  const auto& cycle_fA_dyne = model_cycle.fA_dyne;
+  const std::size_t cycle_samples = cycle_fA_dyne.size();
+  if (cycle_samples < 2)
+    fail_data("model cycle", std::to_string(cycle_samples) + " samples", "at least 2 samples over one cycle");
+  const double cycle_rate_hz = double(cycle_samples) / model_cycle.period_s;  // 1000 at Tc = 0.8 s, 1 ms
 
   // a = f_A / M: dyne / g = cm/s^2, / 100 = m/s^2.
   const double mass_g = config.mass_kg * 1000.0;
@@ -148,6 +162,7 @@ SynthRecording synthesize(const SynthConfig& config, const std::vector<double>& 
 
   SynthRecording out;
   SynthFacts& facts = out.facts;
+  facts.mean_rr_s = model_cycle.period_s;
   Random draws(config.seed, facts_stream);
   facts.pulse_transit_delay_s = draws.uniform(0.25, 0.30);
   facts.respiration_hz = draws.uniform(0.22, 0.28);
@@ -166,16 +181,17 @@ SynthRecording synthesize(const SynthConfig& config, const std::vector<double>& 
   std::vector<double> bcg(n, 0.0), pulse(n, 0.0);
   const auto beats = draw_beats(duration_s, facts, respiration_phase, config.seed);
   for (const Beat& beat : beats) {
-    const double stretch = SynthFacts::mean_rr_s / beat.rr_s;
+    const double stretch = model_cycle.period_s / beat.rr_s;
     const auto first = std::size_t(std::max(0.0, std::ceil(beat.onset_s * fs)));
     const auto last = std::min(n, std::size_t(std::max(0.0, std::ceil((beat.onset_s + beat.rr_s) * fs))));
     for (std::size_t i = first; i < last; ++i)
-      bcg[i] = beat.amplitude * cycle_at(cycle, (double(i) / fs - beat.onset_s) * stretch);
+      bcg[i] = beat.amplitude * cycle_at(cycle, cycle_rate_hz, (double(i) / fs - beat.onset_s) * stretch);
 
     // Finger pulse: a systolic wave peaking at the transit delay and a
     // dicrotic wave 0.25 s (at 75 bpm) later, 0.5 V at full strength.
+    const double pulse_stretch = pulse_reference_rr_s / beat.rr_s;
     const double peak_s = beat.onset_s + facts.pulse_transit_delay_s;
-    const double dicrotic_s = peak_s + 0.25 / stretch, dicrotic_width_s = 0.07 / stretch;
+    const double dicrotic_s = peak_s + 0.25 / pulse_stretch, dicrotic_width_s = 0.07 / pulse_stretch;
     const auto from = std::size_t(std::max(0.0, std::ceil((peak_s - 0.3) * fs)));
     const auto to = std::min(n, std::size_t(std::max(0.0, std::ceil((dicrotic_s + 0.5) * fs))));
     for (std::size_t i = from; i < to; ++i) {
@@ -254,10 +270,13 @@ SynthRecording synthesize(const SynthConfig& config, const std::vector<double>& 
       v[i] += sd * noise.normal() +
               SynthFacts::mains_amplitude_V * std::sin(two_pi * SynthFacts::mains_hz * double(i) / fs + mains_phase[c]);
   }
-  // Beats are cut at pulse peaks: the true template is the cycle from the transit delay on.
+  // Beats are cut at pulse peaks: the true template is the cycle from the
+  // transit delay on, one period at the cycle's own samples.
+  out.true_template_rate_hz = cycle_rate_hz;
   out.true_template_m_s2.resize(cycle_samples);
   for (std::size_t k = 0; k < cycle_samples; ++k)
-    out.true_template_m_s2[k] = cycle_at(cycle, double(k) / fs + facts.pulse_transit_delay_s);
+    out.true_template_m_s2[k] =
+        cycle_at(cycle, cycle_rate_hz, double(k) / cycle_rate_hz + facts.pulse_transit_delay_s);
   return out;
 }
 
