@@ -82,6 +82,9 @@ set_target_properties(edflib::edflib PROPERTIES
   IMPORTED_LOCATION ${EDFLIB_LIBRARY}
   INTERFACE_INCLUDE_DIRECTORIES ${EDFLIB_INCLUDE_DIR})
 
+# Model calibration: Ceres Solver's bounded Levenberg-Marquardt (libceres-dev).
+find_package(Ceres 2.1 REQUIRED)
+
 # MPI is optional: with it, `mpirun -np N bcg sensitivity` splits a study over ranks.
 find_package(MPI COMPONENTS CXX)
 

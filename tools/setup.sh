@@ -19,7 +19,7 @@ esac
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev libfftw3-dev libsndfile1-dev libsundials-dev libmatio-dev libedf-dev
-  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev nettle-dev libboost-dev
+  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev nettle-dev libboost-dev libceres-dev
   libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox chromium chromium-driver libpng-dev

@@ -311,10 +311,26 @@ Circuit parse_circuit(std::string_view toml_text, const std::string& where) {
                       "NAME = { value = ..., unit = \"...\", meaning = \"...\" }");
     if (!is_identifier(key.str()))
       fail_data(r.at(node), "parameter name '" + std::string(key.str()) + "'", "letters, digits and _");
-    r.only_keys(*t, {"value", "unit", "meaning"});
+    r.only_keys(*t, {"value", "unit", "meaning", "range"});
     const auto value = r.number(*t, "value");
     if (!value) fail_data(r.at(*t), "parameter " + std::string(key.str()) + " without 'value'", "a number");
-    c.parameters.items.push_back({std::string(key.str()), *value, r.text(*t, "unit", false), r.text(*t, "meaning", false)});
+    Parameter p{std::string(key.str()), *value, r.text(*t, "unit", false), r.text(*t, "meaning", false)};
+    if (const auto* range_node = t->get("range")) {
+      const auto* range = range_node->as_array();
+      const auto bound = [&](std::size_t i) -> std::optional<double> {
+        if (!range || range->size() != 2) return std::nullopt;
+        if (const auto v = (*range)[i].value<double>()) return *v;
+        return std::nullopt;
+      };
+      const auto low = bound(0), high = bound(1);
+      if (!low || !high || !std::isfinite(*low) || !std::isfinite(*high) || !(*low < *high) ||
+          !(*low <= p.value && p.value <= *high))
+        fail_data(r.at(*range_node), "range of " + p.name + " that is not [low, high] around its value",
+                  "range = [LOW, HIGH] with LOW <= value <= HIGH");
+      p.range_low = *low;
+      p.range_high = *high;
+    }
+    c.parameters.items.push_back(std::move(p));
   }
 
   std::set<std::string> names;  // nodes and branches share one namespace (CSV columns)

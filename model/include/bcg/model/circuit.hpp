@@ -23,6 +23,10 @@ struct Parameter {
   double value = 0.0;
   std::string unit;     ///< e.g. "mmHg s/ml"
   std::string meaning;  ///< one line for `bcg parameters`
+  /// The physiological range a fit searches by default (`range = [lo, hi]`
+  /// in the netlist); both 0 when the netlist gives none.
+  double range_low = 0.0, range_high = 0.0;
+  bool has_range() const { return range_low < range_high; }
 };
 
 /// Parameters by name, in the circuit file's order.

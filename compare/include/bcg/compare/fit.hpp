@@ -1,0 +1,152 @@
+// Calibrating the closed-loop model to a measured BCG template: which
+// parameter values explain it, how sure the data are about them, and the
+// hemodynamics that follow.
+//
+//   bcg::compare::FitTarget target = bcg::compare::fit_target(result, 87.0, {"fA"}, band);
+//   bcg::compare::FitConfig config;
+//   config.parameters = {{"qL"}, {"ELS"}, {"ELD"}};      // default bounds: the circuit's ranges
+//   auto fit = bcg::compare::fit(circuit, circuit.parameters, target, config);
+//   fit.parameters[0].value;  fit.parameters[0].ci95_low;  fit.parameters[0].identifiable;
+//   fit.hemodynamics.left.EF; fit.converged;
+//
+// The objective is the comparison of `bcg compare`, as weighted least
+// squares: the model runs at the measured heart period, its f_A (f_V, f_D) is
+// band-passed like the measurement and stretched onto the template's cycle,
+// and the circular shift between the two is a nuisance parameter fitted with
+// the others (as is the amplitude when the template is in unknown units).
+// Each sample is weighted by the template's standard error there (its SD over
+// the beats kept / sqrt(beats kept)). The minimiser is Ceres Solver's bounded
+// Levenberg-Marquardt, in log coordinates for a parameter whose bounds are
+// positive, with forward-difference derivatives, from several starts (the
+// user's values, then a Sobol design over the bounds) run in parallel; the
+// best optimum wins.
+//
+// Intervals are Gauss-Newton's: the covariance (J^T J)^-1 at the optimum
+// scaled by the residual variance, and inflated by n / n_eff because
+// neighbouring residuals of a band-limited signal are correlated (n_eff from
+// the residuals' autocorrelation, summed to its first non-positive lag).
+// A parameter whose interval reaches a bound, or whose correlation with
+// another exceeds 0.95 in magnitude, or that the data do not move at all, is
+// not identifiable: the fit says so rather than give a confident number.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "bcg/compare.hpp"
+#include "bcg/dsp.hpp"
+#include "bcg/model/circuit.hpp"
+#include "bcg/model/simulate.hpp"
+
+namespace bcg::compare {
+
+/// What the model is fitted to: one measured cycle, each sample's standard
+/// error, and the heart period the model runs at.
+struct FitTarget {
+  Cycle measured;                 ///< CGS (f = M a), or the sensor's units when shape_only
+  std::vector<double> fA_se, fV_se, fD_se;  ///< standard error per sample, same units
+  std::vector<std::string> signals = {"fA"};  ///< which of fA, fV, fD enter the objective
+  std::size_t beats = 0;          ///< beats averaged into the template
+  double heart_period_s = 0.0;    ///< the model's Tc: the measured median beat length
+  bool shape_only = false;        ///< unknown units: the amplitude is a free nuisance parameter
+  dsp::BandpassConfig band;       ///< the measurement's band-pass, applied to the model too
+};
+
+/// The target from a processed recording. `mass_kg` > 0 turns m/s^2 into
+/// CGS forces (throws a usage Error outside 20-300 kg); a template in unknown
+/// units is fitted by shape and mass_kg is ignored. The standard errors of
+/// f_V and f_D come from the kept waveforms, integrated one by one, when the
+/// result holds them (PipelineConfig::keep_waveforms); otherwise from f_A's,
+/// scaled by the ratio of the signals' RMS.
+FitTarget fit_target(const dsp::TemplateResult& result, double mass_kg, std::vector<std::string> signals,
+                     const dsp::BandpassConfig& band);
+
+/// The same from template.csv columns (t_s, acc_m_s2 or acc_raw, acc_sd_*, vel_*, disp_*).
+FitTarget fit_target(const Cycle& measured_si, const std::vector<double>& acc_sd, std::size_t beats,
+                     double heart_period_s, double mass_kg, bool shape_only, std::vector<std::string> signals,
+                     const dsp::BandpassConfig& band);
+
+struct FittedParameterSpec {
+  std::string name;
+  double low = 0.0, high = 0.0;  ///< both 0: the circuit's physiological range for it
+};
+
+struct FitConfig {
+  std::vector<FittedParameterSpec> parameters;
+  std::size_t starts = 8;        ///< the user's values plus starts - 1 Sobol points
+  std::size_t threads = 0;       ///< 0: the machine's cores
+  std::size_t max_iterations = 60;
+  std::size_t min_beats = 20;    ///< fewer beats kept: refused (the standard errors mean little)
+  double max_correlation = 0.95; ///< above this |r| with another parameter: not identifiable
+  /// Points of the objective along each parameter (the others re-fitted
+  /// from the optimum); 0: none. For the report's profile plots.
+  std::size_t profile_points = 0;
+  model::SimulationConfig simulation;  ///< what each model run is (default: as bcg simulate)
+};
+
+struct FittedParameter {
+  std::string name, unit;
+  double value = 0.0, initial = 0.0, low = 0.0, high = 0.0;
+  double ci95_low = 0.0, ci95_high = 0.0;  ///< within the bounds
+  double standard_error = 0.0;             ///< in the parameter's unit, linearised at the optimum
+  bool identifiable = false;
+  std::string why_not;                     ///< empty when identifiable
+};
+
+/// A metric and its 95 % interval, propagated from the parameters' covariance.
+struct Interval {
+  double low = 0.0, high = 0.0;
+};
+
+struct HemodynamicIntervals {
+  struct Ventricle {
+    Interval EDV, ESV, SV, EF, CO, EDP;
+  } left, right;
+  Interval aortic_systolic, aortic_diastolic, aortic_mean;
+};
+
+struct ProfilePoint {
+  double value = 0.0;      ///< of the profiled parameter
+  double objective = 0.0;  ///< weighted sum of squares, the others re-fitted
+};
+
+struct FitResult {
+  std::vector<FittedParameter> parameters;
+  std::vector<std::vector<double>> correlation;  ///< [i][j] between the fitted parameters
+  model::Parameters fitted;           ///< every circuit parameter, the fitted ones at their optimum
+  model::Metrics hemodynamics;        ///< of the fitted model
+  HemodynamicIntervals hemodynamics_ci95;
+  double fA_correlation = 0.0;        ///< measured vs fitted f_A after the shift
+  double rmse = 0.0;                  ///< of f_A, in the target's unit (dyne unless shape_only)
+  double shift_s = 0.0;               ///< measured cycle later than the model's by this much
+  double amplitude = 1.0;             ///< the fitted scale (shape_only), else 1
+  double objective = 0.0;             ///< weighted sum of squares at the optimum
+  std::size_t residuals = 0;
+  double effective_residuals = 0.0;   ///< n_eff behind the intervals
+  std::size_t evaluations = 0;        ///< model runs, all starts and the intervals together
+  std::size_t starts = 0, starts_converged = 0, starts_at_best = 0;
+  bool converged = false;             ///< the best start's minimiser met its tolerance
+  std::string termination;            ///< the minimiser's words for how the best start ended
+  std::string method;
+  bool shape_only = false;
+  /// On the measured grid, each model shifted (and scaled, shape_only) onto
+  /// the measurement: the fitted model and the one at the given values.
+  Cycle fitted_cycle, initial_cycle;
+  std::vector<std::vector<ProfilePoint>> profiles;  ///< per parameter, when asked for
+};
+
+/// Fits config.parameters, the others held at `parameters` (Tc set to the
+/// target's heart period). Throws a usage Error for an unknown or repeated
+/// parameter, Tc, bounds that do not contain the start or that the circuit
+/// refuses (a positive parameter's bound at or below zero); a bad-data Error
+/// for too few beats, or when no start gives a model run that succeeds.
+FitResult fit(const model::Circuit& circuit, const model::Parameters& parameters, const FitTarget& target,
+              const FitConfig& config);
+
+/// fit.json: {"parameters": {NAME: {"value", "initial", "bounds", "ci95", "identifiable"}}, "correlation",
+/// "hemodynamics", "hemodynamics_ci95", "quality": {"fA_correlation", "rmse_dyne", "shift_ms"},
+/// "evaluations", "starts", "converged", "method", "shape_only"}.
+std::string fit_json(const FitResult& fit);
+
+}  // namespace bcg::compare

@@ -1,0 +1,267 @@
+// bcg fit RECORDING | --template DIR/template.csv: the model's parameters
+// that explain a measured BCG template, with their intervals, and the
+// hemodynamics that follow (compare/fit.hpp says how).
+#include <charconv>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "bcg/compare/fit.hpp"
+#include "bcg/compare/sources.hpp"
+#include "bcg/error.hpp"
+#include "commands.hpp"
+#include "model_options.hpp"
+#include "output_dir.hpp"
+#include "process_run.hpp"
+
+namespace bcg::tools {
+namespace {
+
+struct FitArgs {
+  std::string file, template_csv;
+  RecordingOptions recording;
+  PipelineOptions pipeline;
+  ModelOptions model;
+  std::vector<std::string> sets;  // dsp.KEY=VALUE to the pipeline, the rest to the model
+  std::string params, signals = "fA";
+  std::vector<std::string> bounds;
+  std::optional<double> mass_kg;
+  std::size_t threads = 0, starts = 8;
+  std::string out;
+  bool force = false;
+};
+
+std::vector<std::string> split_commas(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+double parse_bound(const std::string& text, const std::string& where) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v))
+    fail_usage(where, "'" + text + "'", "a number");
+  return v;
+}
+
+std::vector<compare::FittedParameterSpec> parameter_specs(const FitArgs& args) {
+  std::vector<compare::FittedParameterSpec> specs;
+  for (const auto& name : split_commas(args.params)) specs.push_back({name, 0.0, 0.0});
+  if (specs.empty()) fail_usage("--params", "'" + args.params + "'", "NAME[,NAME...], e.g. qL,ELS,ELD");
+  std::set<std::string> bounded;
+  for (const auto& b : args.bounds) {
+    const auto eq = b.find('='), colon = b.find(':', eq == std::string::npos ? 0 : eq);
+    if (eq == std::string::npos || colon == std::string::npos)
+      fail_usage("--bounds", "'" + b + "'", "NAME=LOW:HIGH");
+    const std::string name = b.substr(0, eq);
+    auto it = std::find_if(specs.begin(), specs.end(), [&](const auto& s) { return s.name == name; });
+    if (it == specs.end()) fail_usage("--bounds " + b, "bounds for " + name, "a parameter named in --params");
+    if (!bounded.insert(name).second) fail_usage("--bounds", name + " twice", "one --bounds per parameter");
+    it->low = parse_bound(b.substr(eq + 1, colon - eq - 1), "--bounds " + b);
+    it->high = parse_bound(b.substr(colon + 1), "--bounds " + b);
+    if (it->low == 0.0 && it->high == 0.0) fail_usage("--bounds " + b, "0:0", "LOW:HIGH with LOW < HIGH");
+  }
+  return specs;
+}
+
+nlohmann::json read_json(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object()) fail_data(path.string(), "no JSON object", "a summary.json of bcg process");
+  return j;
+}
+
+std::string file_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream all;
+  all << in.rdbuf();
+  return all.str();
+}
+
+double checked_mass(double mass_kg) {
+  if (!(mass_kg >= 20.0 && mass_kg <= 300.0))
+    fail_usage("--mass-kg", std::to_string(mass_kg), "a body mass of 20 to 300 kg");
+  return mass_kg;
+}
+
+// The target from a template.csv and the summary.json (and config.toml) beside it.
+compare::FitTarget target_from_template(const FitArgs& args, std::vector<std::string> signals,
+                                        dsp::BandpassConfig& band) {
+  const std::filesystem::path csv(args.template_csv);
+  const auto dir = csv.parent_path();
+  dsp::PipelineConfig pipeline;
+  if (std::filesystem::exists(dir / "config.toml")) DspSettings{}.load_file(dir / "config.toml", pipeline);
+  band = pipeline.bandpass;
+  const auto summary_path = dir / "summary.json";
+  if (!std::filesystem::exists(summary_path))
+    fail_data(args.template_csv, "no summary.json beside it", "the folder bcg process wrote (its heart rate and beats)");
+  const auto summary = read_json(summary_path);
+  if (!summary.contains("median_beat_s") || !summary["median_beat_s"].is_number() || !summary.contains("template") ||
+      !summary["template"].contains("waveforms") || !summary["template"]["waveforms"].is_number_unsigned())
+    fail_data(summary_path.string(), "no median_beat_s or template.waveforms", "a summary.json written by bcg process");
+  acquisition::ReadOptions options;
+  options.format = "csv";
+  const auto table = acquisition::read(csv, options);
+  auto column = [&](std::initializer_list<const char*> names) -> std::vector<double> {
+    for (const char* name : names)
+      for (const auto& c : table.channels)
+        if (c.name == name) return {c.samples.begin(), c.samples.end()};
+    fail_data(csv.string(), "no column " + std::string(*names.begin()),
+              "a template.csv of bcg process (t_s,acc_m_s2,acc_sd_m_s2,vel_m_s,disp_m)");
+  };
+  const bool shape_only = std::any_of(table.channels.begin(), table.channels.end(),
+                                      [](const auto& c) { return c.name == "acc_raw"; });
+  const auto acc = column({"acc_m_s2", "acc_raw"});
+  const auto sd = column({"acc_sd_m_s2", "acc_sd_raw"});
+  const auto vel = column({"vel_m_s", "vel_raw_s"});
+  const auto disp = column({"disp_m", "disp_raw_s2"});
+  for (const auto* series : {&acc, &sd, &vel, &disp})
+    for (double v : *series)
+      if (!std::isfinite(v)) fail_data(csv.string(), "a sample that is not a finite number", "a template.csv of bcg process");
+  const compare::Cycle si{1.0 / table.channels.front().rate_hz, acc, vel, disp};
+  const double mass = shape_only ? 0.0
+                      : args.mass_kg ? checked_mass(*args.mass_kg)
+                                     : (fail_usage("--mass-kg", "no subject mass for a template in m/s^2",
+                                                   "--mass-kg M (f_A = M a)"),
+                                        0.0);
+  return compare::fit_target(si, sd, summary["template"]["waveforms"].get<std::size_t>(),
+                             summary["median_beat_s"].get<double>(), mass, shape_only, std::move(signals), band);
+}
+
+void write_cycles(const std::filesystem::path& path, const compare::FitTarget& target, const compare::FitResult& fit) {
+  const char* unit = target.shape_only ? "raw" : nullptr;
+  auto name = [&](const char* signal, const char* which, const char* si_unit) {
+    return std::string(signal) + "_" + which + "_" + (unit ? unit : si_unit);
+  };
+  std::string csv = "t_s";
+  for (const auto& [signal, u] : {std::pair{"fA", "dyne"}, {"fV", "g_cm_s"}, {"fD", "g_cm"}})
+    for (const char* which : {"measured", "fitted", "initial"}) csv += "," + name(signal, which, u);
+  csv += '\n';
+  const auto& m = target.measured;
+  const auto& f = fit.fitted_cycle;
+  const auto& i = fit.initial_cycle;
+  auto put = [&](double v) {
+    char buffer[32];
+    csv += ',';
+    csv.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, v).ptr);
+  };
+  auto value = [](const std::vector<double>& x, std::size_t k) {
+    return k < x.size() ? x[k] : std::numeric_limits<double>::quiet_NaN();
+  };
+  for (std::size_t k = 0; k < m.fA_dyne.size(); ++k) {
+    char buffer[32];
+    csv.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, double(k) * m.dt_s).ptr);
+    for (const auto* s : {&m.fA_dyne, &f.fA_dyne, &i.fA_dyne, &m.fV_g_cm_s, &f.fV_g_cm_s, &i.fV_g_cm_s, &m.fD_g_cm,
+                          &f.fD_g_cm, &i.fD_g_cm})
+      put(value(*s, k));
+    csv += '\n';
+  }
+  write_text_file(path, csv);
+}
+
+void print_fit(const compare::FitResult& fit) {
+  for (const auto& p : fit.parameters)
+    std::printf("%-8s %12.6g  95 %% [%.6g, %.6g]  %s%s\n", p.name.c_str(), p.value, p.ci95_low, p.ci95_high,
+                p.identifiable ? "identifiable" : "not identifiable: ", p.why_not.c_str());
+  const auto& lv = fit.hemodynamics.left;
+  std::printf("LV EF %.1f %%, SV %.1f ml, EDV %.1f ml; f_A correlation %.3f; shift %.0f ms%s\n", lv.EF, lv.SV, lv.EDV,
+              fit.fA_correlation, 1000 * fit.shift_s, fit.shape_only ? "; fitted by shape (unknown units)" : "");
+  std::printf("%s: %zu model runs, %zu starts (%zu converged, %zu at the best optimum): %s\n",
+              fit.converged ? "converged" : "NOT CONVERGED", fit.evaluations, fit.starts, fit.starts_converged,
+              fit.starts_at_best, fit.termination.c_str());
+}
+
+void run_fit(FitArgs args) {
+  if (args.file.empty() == args.template_csv.empty())
+    fail_usage("bcg fit", args.file.empty() ? "neither a recording nor --template" : "a recording and --template",
+               "one of them");
+  for (const auto& assignment : args.sets)
+    (assignment.rfind("dsp.", 0) == 0 ? args.pipeline.sets : args.model.sets).push_back(assignment);
+  auto signals = split_commas(args.signals);
+  compare::FitConfig config;
+  config.parameters = parameter_specs(args);
+  config.threads = args.threads;
+  if (args.starts < 1) fail_usage("--starts", "0", "at least 1");
+  config.starts = args.starts;
+  const auto circuit = args.model.circuit();
+  const auto parameters = args.model.parameters(circuit);
+  if (args.mass_kg) checked_mass(*args.mass_kg);
+
+  StagedOutput out(args.out, args.force);
+  compare::FitTarget target;
+  if (!args.file.empty()) {
+    prepare_threads_for_reading();
+    DspSettings settings;
+    dsp::PipelineConfig pipeline = args.pipeline.pipeline_config(settings);
+    pipeline.keep_waveforms = true;  // the beats' own f_V and f_D spread
+    const std::filesystem::path input = args.file;
+    auto read_options = args.recording.read_options();
+    read_options.checksum = true;
+    const auto recording = acquisition::read(input, read_options);
+    const auto result = dsp::run(recording, pipeline);
+    double mass = 0.0;
+    if (result.calibrated) {
+      if (args.mass_kg) mass = *args.mass_kg;
+      else if (recording.metadata.subject_mass_kg) mass = checked_mass(*recording.metadata.subject_mass_kg);
+      else
+        fail_usage(args.file, "no subject mass in the recording", "--mass-kg M (f_A = M a)");
+    }
+    target = compare::fit_target(result, mass, signals, pipeline.bandpass);
+    write_process_outputs(out.path(), input, recording, result, pipeline, settings);
+  } else {
+    dsp::BandpassConfig band;
+    target = target_from_template(args, signals, band);
+    const auto dir = std::filesystem::path(args.template_csv).parent_path();
+    for (const char* name : {"config.toml", "summary.json"})
+      if (std::filesystem::exists(dir / name)) write_text_file(out.path() / name, file_text(dir / name));
+  }
+
+  const auto fit = compare::fit(circuit, parameters, target, config);
+  write_text_file(out.path() / "fit.json", compare::fit_json(fit));
+  write_cycles(out.path() / "fit_cycles.csv", target, fit);
+  const model::SimulationConfig simulation;  // as bcg simulate runs it, so --parameters repeats it
+  write_parameters_toml(out.path() / "parameters.toml", circuit, fit.fitted, simulation);
+  const auto sim = model::simulate(circuit, fit.fitted, simulation);
+  write_simulation_csv(out.path() / "simulation.csv", sim);
+  write_text_file(out.path() / "metrics.json", metrics_json(sim.metrics).dump(2) + "\n");
+  out.commit();
+  print_fit(fit);
+  std::printf("written to %s\n", args.out.c_str());
+}
+
+void add_fit_command(CLI::App& root) {
+  auto args = std::make_shared<FitArgs>();
+  auto* cmd = root.add_subcommand(
+      "fit", "Fit model parameters to a measured BCG template: values, 95 % intervals, identifiability and the "
+             "hemodynamics that follow (DIR/fit.json)");
+  cmd->add_option("file", args->file, "Recording (processed as bcg process does)");
+  cmd->add_option("--template", args->template_csv, "A template.csv of bcg process instead of a recording");
+  args->recording.add_to(*cmd);
+  args->pipeline.add_to(*cmd, /*with_set=*/false);
+  cmd->add_option("--set", args->sets, "dsp.KEY=VALUE for the pipeline, NAME=VALUE for a model parameter (a start)");
+  cmd->add_option("--circuit", args->model.circuit_file, "Netlist TOML instead of the built-in circuit");
+  cmd->add_option("--parameters", args->model.parameters_file, "A parameters.toml to start from");
+  cmd->add_option("--preset", args->model.preset, "hfref:PCT or hfpef:PCT: the start");
+  cmd->add_option("--params", args->params, "Parameters to fit, e.g. qL,ELS,ELD")->required();
+  cmd->add_option("--bounds", args->bounds, "NAME=LOW:HIGH (default: the circuit's physiological range)");
+  cmd->add_option("--mass-kg", args->mass_kg, "The subject's mass in kg (default: the recording's, if it has one)");
+  cmd->add_option("--signals", args->signals, "Signals in the objective: fA, or fA,fV,fD")->capture_default_str();
+  cmd->add_option("--starts", args->starts, "Starts: the given values and a Sobol design over the bounds")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Threads for the starts (default: all cores)");
+  add_output_folder_options(*cmd, args->out, args->force);
+  cmd->callback([args] { run_fit(*args); });
+}
+
+}  // namespace
+
+BCG_COMMAND(65, "fit", add_fit_command);
+
+}  // namespace bcg::tools
