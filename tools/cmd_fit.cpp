@@ -30,7 +30,7 @@ struct FitArgs {
   std::string params, signals = "fA";
   std::vector<std::string> bounds;
   std::optional<double> mass_kg;
-  std::size_t threads = 0, starts = 8;
+  std::size_t threads = 0, starts = 8, max_iterations = compare::FitConfig{}.max_iterations;
   std::string out;
   bool force = false;
 };
@@ -190,6 +190,8 @@ void run_fit(FitArgs args) {
   config.threads = args.threads;
   if (args.starts < 1) fail_usage("--starts", "0", "at least 1");
   config.starts = args.starts;
+  if (args.max_iterations < 1) fail_usage("--max-iterations", "0", "at least 1");
+  config.max_iterations = args.max_iterations;
   const auto circuit = args.model.circuit();
   const auto parameters = args.model.parameters(circuit);
   if (args.mass_kg) checked_mass(*args.mass_kg);
@@ -255,6 +257,7 @@ void add_fit_command(CLI::App& root) {
   cmd->add_option("--signals", args->signals, "Signals in the objective: fA, or fA,fV,fD")->capture_default_str();
   cmd->add_option("--starts", args->starts, "Starts: the given values and a Sobol design over the bounds")
       ->capture_default_str();
+  cmd->add_option("--max-iterations", args->max_iterations, "Minimiser iterations per start")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads for the starts (default: all cores)");
   add_output_folder_options(*cmd, args->out, args->force);
   cmd->callback([args] { run_fit(*args); });
