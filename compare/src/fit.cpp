@@ -716,6 +716,10 @@ FitResult fit(const model::Circuit& circuit, const model::Parameters& parameters
       fp.why_not = "the data do not determine it (a direction of J^T J with no information)";
     else if (reaches_bound)
       fp.why_not = "its 95 % interval reaches a bound";
+    else if (t95 * sd > (c.log ? std::log(1.0 + config.max_relative_half_width)
+                                : config.max_relative_half_width * std::abs(fp.value)))
+      fp.why_not = "its 95 % interval is wider than +-" + std::to_string(int(std::lround(100 * config.max_relative_half_width))) +
+                   " % of its value";
     else if (worst > config.max_correlation)
       fp.why_not = "correlation " + std::to_string(worst) + " with " + partner;
     fp.identifiable = fp.why_not.empty();

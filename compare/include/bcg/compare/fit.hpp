@@ -25,9 +25,10 @@
 // scaled by the residual variance, and inflated by n / n_eff because
 // neighbouring residuals of a band-limited signal are correlated (n_eff from
 // the residuals' autocorrelation, summed to its first non-positive lag).
-// A parameter whose interval reaches a bound, or whose correlation with
-// another exceeds 0.95 in magnitude, or that the data do not move at all, is
-// not identifiable: the fit says so rather than give a confident number.
+// A parameter whose interval reaches a bound or spans more than a factor of
+// 1.5 either way, or whose correlation with another exceeds 0.95 in
+// magnitude, or that the data do not move at all, is not identifiable: the
+// fit says so rather than give a confident number.
 #pragma once
 
 #include <cstddef>
@@ -79,6 +80,9 @@ struct FitConfig {
   std::size_t max_iterations = 60;
   std::size_t min_beats = 20;    ///< fewer beats kept: refused (the standard errors mean little)
   double max_correlation = 0.95; ///< above this |r| with another parameter: not identifiable
+  /// A 95 % interval wider than value x (1 +- this) (in log coordinates:
+  /// [value / (1 + x), value (1 + x)]) does not pin the parameter down either.
+  double max_relative_half_width = 0.5;
   /// Points of the objective along each parameter (the others re-fitted
   /// from the optimum); 0: none. For the report's profile plots.
   std::size_t profile_points = 0;

@@ -1,0 +1,276 @@
+// compare/fit.hpp: the calibration recovers the values that made a template,
+// its intervals hold the truth at about their nominal rate, a parameter the
+// BCG cannot see is said to be undetermined, and bad requests are refused.
+//
+// The templates here are the model's own band-limited f_A at known values,
+// shifted as a measured cycle is and with Gaussian noise of a known SD: the
+// fit knows neither the values nor the noise.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <random>
+
+#include "bcg/build.hpp"
+#include "bcg/compare/fit.hpp"
+#include "bcg/compare/sources.hpp"
+#include "bcg/dsp/filter.hpp"
+#include "bcg/error.hpp"
+#include "bcg/model/circuit.hpp"
+#include "bcg/model/simulate.hpp"
+
+namespace cmp = bcg::compare;
+namespace model = bcg::model;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr std::size_t kShiftSamples = 260;  // the measured cycle starts 0.26 s into the model's
+
+struct Truth {
+  model::Parameters parameters;
+  model::Metrics metrics;
+  std::vector<double> fA;  // one cycle, band-limited, already shifted
+};
+
+Truth model_cycle(const model::Parameters& p) {
+  const auto& circuit = model::default_circuit();
+  model::SimulationConfig config;
+  config.keep_only_last_cycle = true;
+  const auto sim = model::simulate(circuit, p, config);
+  const auto cycle = cmp::simulated_cycle(sim, bcg::dsp::BandpassConfig{});
+  Truth t{p, sim.metrics, {}};
+  const std::size_t n = cycle.fA_dyne.size();
+  for (std::size_t i = 0; i < n; ++i) t.fA.push_back(cycle.fA_dyne[(i + kShiftSamples) % n]);
+  return t;
+}
+
+double rms(const std::vector<double>& x) {
+  return std::sqrt(std::inner_product(x.begin(), x.end(), x.begin(), 0.0) / double(x.size()));
+}
+
+// The template a recording of `beats` beats would give, noise SD `sd` per
+// sample of the mean; band-limited noise is correlated from sample to sample
+// as a measured template's error is.
+cmp::FitTarget noisy_target(const Truth& truth, double sd, std::uint64_t seed, bool band_limited,
+                            double amplitude = 1.0) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const std::size_t n = truth.fA.size();
+  std::vector<double> noise(n);
+  for (auto& v : noise) v = normal(rng);
+  if (band_limited) {
+    noise = bcg::dsp::bandpass_periodic(noise, 1000.0, bcg::dsp::BandpassConfig{});
+    const double r = rms(noise);
+    for (auto& v : noise) v /= r;
+  }
+  cmp::FitTarget t;
+  t.measured.dt_s = 0.001;
+  for (std::size_t i = 0; i < n; ++i) t.measured.fA_dyne.push_back(amplitude * (truth.fA[i] + sd * noise[i]));
+  t.measured.fV_g_cm_s.assign(n, 0.0);
+  t.measured.fD_g_cm.assign(n, 0.0);
+  t.fA_se.assign(n, amplitude * sd);
+  t.fV_se.assign(n, 1.0);
+  t.fD_se.assign(n, 1.0);
+  t.beats = 500;
+  t.heart_period_s = 0.8;
+  t.shape_only = amplitude != 1.0;
+  return t;
+}
+
+model::Parameters changed(std::initializer_list<std::pair<const char*, double>> factors) {
+  auto p = model::default_circuit().parameters;
+  for (const auto& [name, factor] : factors) p.set(name, p.get(name) * factor);
+  return p;
+}
+
+cmp::FitConfig config_for(std::initializer_list<const char*> names, std::size_t starts) {
+  cmp::FitConfig c;
+  for (const char* n : names) c.parameters.push_back({n, 0.0, 0.0});
+  c.starts = starts;
+  c.threads = 2;
+  return c;
+}
+
+const cmp::FittedParameter& named(const cmp::FitResult& fit, const std::string& name) {
+  for (const auto& p : fit.parameters)
+    if (p.name == name) return p;
+  throw std::runtime_error("no fitted parameter " + name);
+}
+
+TEST(Fit, RecoversTheValuesThatMadeTheTemplateFromTheDefaults) {
+  // Section IV-C's heart failure with reduced EF and a stiffer ventricle: qL -40 %, ELD +50 %.
+  const auto truth = model_cycle(changed({{"qL", 0.6}, {"ELD", 1.5}}));
+  const auto target = noisy_target(truth, 0.01 * rms(truth.fA), 7, /*band_limited=*/true);
+  const auto& circuit = model::default_circuit();
+  const auto fit = cmp::fit(circuit, circuit.parameters, target, config_for({"qL", "ELS", "ELD"}, 4));
+  EXPECT_TRUE(fit.converged) << fit.termination;
+  for (const char* name : {"qL", "ELS", "ELD"}) {
+    const auto& p = named(fit, name);
+    const double t = truth.parameters.get(name);
+    EXPECT_NEAR(p.value, t, 0.03 * t) << name;
+    EXPECT_TRUE(p.identifiable) << name << ": " << p.why_not;
+    EXPECT_LE(p.ci95_low, t) << name;
+    EXPECT_GE(p.ci95_high, t) << name;
+    EXPECT_DOUBLE_EQ(p.initial, circuit.parameters.get(name));
+  }
+  EXPECT_NEAR(fit.hemodynamics.left.EF, truth.metrics.left.EF, 0.02 * truth.metrics.left.EF);
+  EXPECT_NEAR(fit.hemodynamics.left.SV, truth.metrics.left.SV, 0.02 * truth.metrics.left.SV);
+  EXPECT_LE(fit.hemodynamics_ci95.left.EF.low, truth.metrics.left.EF);
+  EXPECT_GE(fit.hemodynamics_ci95.left.EF.high, truth.metrics.left.EF);
+  // The measured cycle starts kShiftSamples after the model's.
+  EXPECT_NEAR(fit.shift_s, 0.001 * double(kShiftSamples), 0.002);
+  EXPECT_GT(fit.fA_correlation, 0.99);
+  EXPECT_EQ(fit.starts, 4u);
+  EXPECT_GT(fit.evaluations, 4u * 4u);
+  // The correlation matrix is symmetric with entries in [-1, 1].
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = 0; j < 3; ++j)
+      if (i != j) {
+        EXPECT_NEAR(fit.correlation[i][j], fit.correlation[j][i], 1e-12);
+        EXPECT_LE(std::abs(fit.correlation[i][j]), 1.0);
+      }
+}
+
+TEST(Fit, IntervalsHoldTheTruthAtAboutTheirNominalRate) {
+  // Band-limited noise: neighbouring residuals are correlated, so intervals
+  // that took the 800 samples as independent would be several times too narrow.
+  const auto truth = model_cycle(changed({{"ELS", 0.8}}));
+  const std::size_t draws = bcg::built_with_address_sanitizer ? 12 : 30;
+  const double sd = 0.02 * rms(truth.fA);
+  std::size_t inside = 0;
+  std::vector<double> estimates, errors;
+  for (std::size_t d = 0; d < draws; ++d) {
+    const auto target = noisy_target(truth, sd, 100 + d, /*band_limited=*/true);
+    const auto& circuit = model::default_circuit();
+    auto config = config_for({"ELS"}, 1);
+    const auto fit = cmp::fit(circuit, circuit.parameters, target, config);
+    const auto& p = fit.parameters.front();
+    if (p.ci95_low <= truth.parameters.get("ELS") && truth.parameters.get("ELS") <= p.ci95_high) ++inside;
+    estimates.push_back(p.value);
+    errors.push_back(p.standard_error);
+  }
+  const double coverage = double(inside) / double(draws);
+  EXPECT_GE(coverage, 0.8) << inside << " of " << draws;
+  // And not by being wide: the reported standard error is that of the estimates.
+  const double mean = std::accumulate(estimates.begin(), estimates.end(), 0.0) / double(draws);
+  double var = 0;
+  for (double e : estimates) var += (e - mean) * (e - mean);
+  const double spread = std::sqrt(var / double(draws - 1));
+  const double reported = std::accumulate(errors.begin(), errors.end(), 0.0) / double(draws);
+  std::printf("coverage %zu of %zu; reported SE / spread of the estimates %.2f\n", inside, draws, reported / spread);
+  EXPECT_GT(reported / spread, 0.5) << "reported " << reported << ", spread " << spread;
+  EXPECT_LT(reported / spread, 2.5) << "reported " << reported << ", spread " << spread;
+}
+
+TEST(Fit, AParameterTheBcgCannotSeeIsNotIdentifiable) {
+  // C15, the cerebral veins' compliance, moves f_A by almost nothing (the sensitivity study).
+  const auto truth = model_cycle(changed({{"qL", 1.2}, {"ELS", 0.75}}));
+  const auto target = noisy_target(truth, 0.01 * rms(truth.fA), 3, /*band_limited=*/true);
+  const auto& circuit = model::default_circuit();
+  const auto fit = cmp::fit(circuit, circuit.parameters, target, config_for({"qL", "ELS", "ELD", "C15"}, 4));
+  EXPECT_FALSE(named(fit, "C15").identifiable);
+  EXPECT_FALSE(named(fit, "C15").why_not.empty());
+  for (const char* name : {"qL", "ELS", "ELD"}) {
+    EXPECT_TRUE(named(fit, name).identifiable) << name << ": " << named(fit, name).why_not;
+    EXPECT_NEAR(named(fit, name).value, truth.parameters.get(name), 0.05 * truth.parameters.get(name)) << name;
+  }
+  // Its interval spans more than a factor of 1.5 either way: no confident number.
+  const auto& c15 = named(fit, "C15");
+  EXPECT_GT(std::log(c15.ci95_high / c15.ci95_low), 2 * std::log(1.5));
+}
+
+TEST(Fit, ATemplateInUnknownUnitsIsFittedByShapeWithItsScale) {
+  const auto truth = model_cycle(changed({{"ELS", 1.2}}));
+  const double volts_per_dyne = 3.7e-4;  // what an uncalibrated sensor might give
+  const auto target = noisy_target(truth, 0.01 * rms(truth.fA), 5, true, volts_per_dyne);
+  const auto& circuit = model::default_circuit();
+  const auto fit = cmp::fit(circuit, circuit.parameters, target, config_for({"ELS"}, 2));
+  EXPECT_TRUE(fit.shape_only);
+  EXPECT_NEAR(fit.amplitude, volts_per_dyne, 0.05 * volts_per_dyne);
+  EXPECT_GT(fit.fA_correlation, 0.99);
+  EXPECT_NEAR(fit.parameters.front().value, truth.parameters.get("ELS"), 0.05 * truth.parameters.get("ELS"));
+}
+
+TEST(Fit, ProfilesAreLowestAtTheOptimum) {
+  const auto truth = model_cycle(changed({{"ELD", 1.3}}));
+  const auto target = noisy_target(truth, 0.01 * rms(truth.fA), 9, true);
+  const auto& circuit = model::default_circuit();
+  auto config = config_for({"ELS", "ELD"}, 2);
+  config.profile_points = 7;
+  const auto fit = cmp::fit(circuit, circuit.parameters, target, config);
+  ASSERT_EQ(fit.profiles.size(), 2u);
+  for (std::size_t j = 0; j < 2; ++j) {
+    ASSERT_EQ(fit.profiles[j].size(), 7u);
+    for (const auto& point : fit.profiles[j]) EXPECT_GE(point.objective, fit.objective * (1 - 1e-4));
+    // The ends of the profile, two intervals out, lie well above the optimum.
+    EXPECT_GT(fit.profiles[j].front().objective, fit.objective * 1.001);
+    EXPECT_GT(fit.profiles[j].back().objective, fit.objective * 1.001);
+  }
+}
+
+// A refusal of the request: a usage error naming `clue`.
+void expect_refused(const cmp::FitConfig& config, const std::string& clue, bcg::ErrorKind kind = bcg::ErrorKind::usage,
+                    std::size_t beats = 500) {
+  static const auto truth = model_cycle(model::default_circuit().parameters);
+  auto target = noisy_target(truth, 1.0, 1, false);
+  target.beats = beats;
+  const auto& circuit = model::default_circuit();
+  try {
+    cmp::fit(circuit, circuit.parameters, target, config);
+    ADD_FAILURE() << "accepted; expected a refusal about " << clue;
+  } catch (const bcg::Error& e) {
+    EXPECT_EQ(e.kind(), kind) << e.what();
+    EXPECT_NE(std::string(e.what()).find(clue), std::string::npos) << e.what();
+  }
+}
+
+TEST(Fit, BadRequestsAreRefusedWithWhatWasWrong) {
+  expect_refused(config_for({"qX"}, 1), "unknown parameter 'qX'");
+  expect_refused(config_for({"Tc"}, 1), "heart period");
+  expect_refused(config_for({"ELS", "ELS"}, 1), "ELS twice");
+  auto outside = config_for({"ELS"}, 1);
+  outside.parameters.front() = {"ELS", 2.0, 3.0};  // the start, 1.375, is outside
+  expect_refused(outside, "without the start");
+  auto negative = config_for({"R7"}, 1);
+  negative.parameters.front() = {"R7", -1.0, 1.0};  // a resistance cannot be negative
+  expect_refused(negative, "the circuit refuses");
+  auto reversed = config_for({"ELS"}, 1);
+  reversed.parameters.front() = {"ELS", 3.0, 1.0};
+  expect_refused(reversed, "LOW < HIGH");
+  expect_refused(config_for({"ELS"}, 1), "12 beats kept", bcg::ErrorKind::bad_data, 12);
+}
+
+TEST(Fit, EveryDefaultParameterHasARangeAroundItsValue) {
+  for (const auto& p : model::default_circuit().parameters.items) {
+    EXPECT_TRUE(p.has_range()) << p.name;
+    EXPECT_LE(p.range_low, p.value) << p.name;
+    EXPECT_GE(p.range_high, p.value) << p.name;
+  }
+  // The paper's heart-failure presets lie inside the ranges.
+  auto hf = model::default_circuit().parameters;
+  model::apply_preset(hf, "hfref:40");
+  model::apply_preset(hf, "hfpef:50");
+  for (const char* name : {"qL", "ELD"}) {
+    const auto* p = hf.find(name);
+    EXPECT_GE(p->value, model::default_circuit().parameters.find(name)->range_low) << name;
+    EXPECT_LE(p->value, model::default_circuit().parameters.find(name)->range_high) << name;
+  }
+}
+
+TEST(Fit, ACircuitRangeThatDoesNotHoldItsValueIsRefused) {
+  std::string text(model::default_circuit_text());
+  const std::string from = "range = [0.4, 4.5]", to = "range = [2.0, 4.5]";  // ELS = 1.375
+  const auto at = text.find(from);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, from.size(), to);
+  try {
+    model::parse_circuit(text, "changed.toml");
+    ADD_FAILURE() << "accepted";
+  } catch (const bcg::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("range of ELS"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace

@@ -1,0 +1,235 @@
+// bcg fit as a user runs it: recordings that `bcg synth --set` made from
+// changed models (noise, heart-rate variability, motion) give back the values
+// in their sidecars, the outputs repeat, and bad input is refused.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+namespace {
+
+using bcg::test::read_text;
+using bcg::test::run_bcg;
+using bcg::test::RunResult;
+using bcg::test::ScratchDir;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kTwoPi = 6.283185307179586;
+
+json read_json(const fs::path& path) { return json::parse(read_text(path)); }
+
+struct Case {
+  const char* name;
+  std::uint64_t seed;
+  std::vector<std::pair<std::string, double>> truth;  // the changed parameters
+};
+
+// The three changed hearts of the acceptance list, each from its own seed.
+const std::vector<Case> kCases = {
+    {"hfref_stiff", 21, {{"qL", 0.6 * kTwoPi}, {"ELD", 1.5 * 0.04}}},
+    {"weak_but_fast", 22, {{"ELS", 0.75 * 1.375}, {"qL", 1.2 * kTwoPi}}},
+    {"compliant_strong", 23, {{"ELD", 0.8 * 0.04}, {"ELS", 1.2 * 1.375}}},
+};
+
+class FitCli : public ::testing::TestWithParam<Case> {};
+
+TEST_P(FitCli, RecoversTheModelThatMadeTheRecording) {
+  const Case& c = GetParam();
+  ScratchDir dir;
+  const auto recording = (dir / "rec.flac").string();
+  std::vector<std::string> synth = {"synth", "--out", recording, "--minutes", "10", "--seed", std::to_string(c.seed)};
+  for (const auto& [name, value] : c.truth) {
+    synth.push_back("--set");
+    synth.push_back(name + "=" + json(value).dump());
+  }
+  const RunResult made = run_bcg(synth);
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  const auto out = dir / "fit";
+  const RunResult run = run_bcg({"fit", recording, "--params", "qL,ELS,ELD", "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+
+  const json sidecar = read_json(recording + ".json");
+  std::map<std::string, double> truth = {{"qL", kTwoPi}, {"ELS", 1.375}, {"ELD", 0.04}};
+  for (const auto& [name, value] : sidecar["model"]["parameters"].items()) truth[name] = value.get<double>();
+  for (const auto& [name, value] : c.truth) ASSERT_DOUBLE_EQ(truth[name], value) << "the sidecar's truth";
+
+  const json fit = read_json(out / "fit.json");
+  EXPECT_TRUE(fit["converged"].get<bool>());
+  EXPECT_FALSE(fit["shape_only"].get<bool>());
+  for (const auto& [name, t] : truth) {
+    const double v = fit["parameters"][name]["value"].get<double>();
+    EXPECT_NEAR(v, t, 0.10 * t) << c.name << " " << name;
+    EXPECT_TRUE(fit["parameters"][name]["identifiable"].get<bool>()) << name;
+  }
+  for (const char* metric : {"EF", "SV"}) {
+    const double t = sidecar["model"]["metrics"]["LV"][metric].get<double>();
+    EXPECT_NEAR(fit["hemodynamics"]["LV"][metric].get<double>(), t, 0.10 * t) << c.name << " LV " << metric;
+  }
+  EXPECT_GT(fit["quality"]["fA_correlation"].get<double>(), 0.98);
+}
+
+INSTANTIATE_TEST_SUITE_P(ChangedHearts, FitCli, ::testing::ValuesIn(kCases),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+// One recording and its fit, shared by the checks of the outputs.
+class FitOutputs : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new ScratchDir();
+    recording_ = (scratch_->path() / "rec.flac").string();
+    fit_ = scratch_->path() / "fit";
+    ready_ = run_bcg({"synth", "--out", recording_, "--minutes", "2", "--seed", "31", "--set", "ELS=1.1"}).exit_code == 0 &&
+             run_bcg({"fit", recording_, "--params", "ELS,ELD", "--starts", "3", "--out", fit_.string()}).exit_code == 0;
+  }
+  static void TearDownTestSuite() { delete scratch_; }
+  void SetUp() override { ASSERT_TRUE(ready_) << "synth or fit failed"; }
+
+  static ScratchDir* scratch_;
+  static std::string recording_;
+  static fs::path fit_;
+  static bool ready_;
+};
+ScratchDir* FitOutputs::scratch_ = nullptr;
+std::string FitOutputs::recording_;
+fs::path FitOutputs::fit_;
+bool FitOutputs::ready_ = false;
+
+std::set<std::string> keys(const json& j) {
+  std::set<std::string> out;
+  for (const auto& [k, v] : j.items()) out.insert(k);
+  return out;
+}
+
+TEST_F(FitOutputs, FitJsonHasExactlyTheDocumentedForm) {
+  const json fit = read_json(fit_ / "fit.json");
+  EXPECT_EQ(keys(fit), (std::set<std::string>{"parameters", "correlation", "hemodynamics", "hemodynamics_ci95", "quality",
+                                              "evaluations", "starts", "converged", "method", "shape_only"}));
+  EXPECT_EQ(keys(fit["parameters"]), (std::set<std::string>{"ELS", "ELD"}));
+  for (const char* p : {"ELS", "ELD"}) {
+    EXPECT_EQ(keys(fit["parameters"][p]), (std::set<std::string>{"value", "initial", "bounds", "ci95", "identifiable"}));
+    const auto& q = fit["parameters"][p];
+    EXPECT_LE(q["bounds"][0].get<double>(), q["ci95"][0].get<double>());
+    EXPECT_LE(q["ci95"][0].get<double>(), q["value"].get<double>());
+    EXPECT_LE(q["value"].get<double>(), q["ci95"][1].get<double>());
+    EXPECT_LE(q["ci95"][1].get<double>(), q["bounds"][1].get<double>());
+  }
+  EXPECT_EQ(keys(fit["correlation"]["ELS"]), (std::set<std::string>{"ELD"}));
+  EXPECT_NEAR(fit["correlation"]["ELS"]["ELD"].get<double>(), fit["correlation"]["ELD"]["ELS"].get<double>(), 1e-12);
+  for (const char* side : {"hemodynamics", "hemodynamics_ci95"}) {
+    EXPECT_EQ(keys(fit[side]), (std::set<std::string>{"LV", "RV", "aorta"}));
+    EXPECT_EQ(keys(fit[side]["LV"]), (std::set<std::string>{"EDV", "ESV", "SV", "EF", "CO", "EDP"}));
+    EXPECT_EQ(keys(fit[side]["aorta"]), (std::set<std::string>{"systolic", "diastolic", "mean"}));
+  }
+  for (const auto& [name, value] : fit["hemodynamics"]["LV"].items()) {
+    const auto& ci = fit["hemodynamics_ci95"]["LV"][name];
+    EXPECT_LE(ci[0].get<double>(), value.get<double>()) << name;
+    EXPECT_GE(ci[1].get<double>(), value.get<double>()) << name;
+  }
+  EXPECT_EQ(keys(fit["quality"]), (std::set<std::string>{"fA_correlation", "rmse_dyne", "shift_ms"}));
+  EXPECT_EQ(fit["starts"].get<int>(), 3);
+  EXPECT_GT(fit["evaluations"].get<int>(), 3 * 3);
+  for (const char* file : {"fit_cycles.csv", "parameters.toml", "simulation.csv", "metrics.json", "config.toml",
+                           "summary.json", "template.csv"})
+    EXPECT_TRUE(fs::exists(fit_ / file)) << file;
+}
+
+TEST_F(FitOutputs, TheFittedParametersRepeatWithBcgSimulate) {
+  ScratchDir dir;
+  const auto sim = dir / "sim";
+  const RunResult run = run_bcg({"simulate", "--parameters", (fit_ / "parameters.toml").string(), "--out", sim.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json again = read_json(sim / "metrics.json"), written = read_json(fit_ / "metrics.json");
+  const json fit = read_json(fit_ / "fit.json");
+  for (const char* m : {"EDV", "ESV", "SV", "EF", "CO", "EDP"}) {
+    EXPECT_NEAR(again["LV"][m].get<double>(), written["LV"][m].get<double>(), 1e-9 * std::abs(written["LV"][m].get<double>()));
+    EXPECT_NEAR(again["LV"][m].get<double>(), fit["hemodynamics"]["LV"][m].get<double>(),
+                1e-9 * std::abs(written["LV"][m].get<double>()));
+  }
+}
+
+TEST_F(FitOutputs, ATemplateFolderGivesTheFitOfItsRecording) {
+  ScratchDir dir;
+  const RunResult run = run_bcg({"fit", "--template", (fit_ / "template.csv").string(), "--mass-kg", "78", "--params",
+                                 "ELS,ELD", "--starts", "3", "--out", (dir / "again").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json a = read_json(fit_ / "fit.json"), b = read_json(dir / "again" / "fit.json");
+  for (const char* p : {"ELS", "ELD"}) {
+    const double v = a["parameters"][p]["value"].get<double>();
+    EXPECT_NEAR(b["parameters"][p]["value"].get<double>(), v, 1e-6 * v) << p;
+  }
+}
+
+TEST_F(FitOutputs, TheCyclesFileHoldsMeasuredFittedAndInitialCycles) {
+  const std::string csv = read_text(fit_ / "fit_cycles.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t_s,fA_measured_dyne,fA_fitted_dyne,fA_initial_dyne,fV_measured_g_cm_s,fV_fitted_g_cm_s,fV_initial_g_cm_s,"
+            "fD_measured_g_cm,fD_fitted_g_cm,fD_initial_g_cm");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 801);
+}
+
+// A bad input: the exit code, one line naming `clue`, and no output folder.
+void expect_refused(std::vector<std::string> args, int code, const std::string& clue) {
+  ScratchDir dir;
+  const auto out = dir / "out";
+  args.push_back("--out");
+  args.push_back(out.string());
+  const RunResult run = run_bcg(args);
+  EXPECT_EQ(run.exit_code, code) << run.err;
+  EXPECT_NE(run.err.find(clue), std::string::npos) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::is_empty(dir.path())) << "left behind in " << dir.path();
+}
+
+TEST_F(FitOutputs, BadInputIsRefusedAndNothingIsWritten) {
+  expect_refused({"fit", recording_, "--params", "qL,Xq"}, 2, "unknown parameter 'Xq'");
+  expect_refused({"fit", recording_, "--params", "ELS", "--bounds", "ELS=2:3"}, 2, "without the start");
+  expect_refused({"fit", recording_, "--params", "R7", "--bounds", "R7=-1:1"}, 2, "the circuit refuses");
+  expect_refused({"fit", recording_, "--params", "ELS", "--bounds", "ELD=0.01:0.1"}, 2, "a parameter named in --params");
+  expect_refused({"fit", recording_, "--params", "ELS", "--bounds", "ELS=1:two"}, 2, "'two'");
+  expect_refused({"fit", recording_, "--params", "ELS", "--mass-kg", "10"}, 2, "20 to 300 kg");
+  expect_refused({"fit", recording_, "--params", "ELS", "--signals", "fA,fX"}, 2, "'fX'");
+  expect_refused({"fit", "--params", "ELS"}, 2, "neither a recording nor --template");
+  expect_refused({"fit", (scratch_->path() / "absent.flac").string(), "--params", "ELS"}, 1, "absent.flac");
+}
+
+TEST(FitShortRecording, ATemplateOfTooFewBeatsIsRefused) {
+  ScratchDir dir;
+  const auto recording = (dir / "short.flac").string();
+  ASSERT_EQ(run_bcg({"synth", "--out", recording, "--minutes", "0.2", "--seed", "4"}).exit_code, 0);
+  const RunResult run = run_bcg({"fit", recording, "--params", "ELS", "--out", (dir / "out").string()});
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_NE(run.err.find("beats kept"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(FitShortRecording, AFitCutShortSaysItDidNotConverge) {
+  ScratchDir dir;
+  const auto recording = (dir / "rec.flac").string();
+  ASSERT_EQ(run_bcg({"synth", "--out", recording, "--minutes", "1", "--seed", "5", "--set", "qL=4"}).exit_code, 0);
+  const RunResult run =
+      run_bcg({"fit", recording, "--params", "qL,ELS", "--starts", "2", "--max-iterations", "1", "--out", (dir / "out").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_FALSE(read_json(dir / "out" / "fit.json")["converged"].get<bool>());
+  EXPECT_NE(run.out.find("NOT CONVERGED"), std::string::npos) << run.out;
+}
+
+TEST(FitSample, ThePvdfSampleIsFittedByShapeAndSaysSo) {
+  ScratchDir dir;
+  const RunResult run = run_bcg({"fit", std::string(BCG_SOURCE_DIR) + "/samples/dorsoventral-left-1.mat", "--acc", "bcg",
+                                 "--ref", "ecg", "--ref-kind", "ecg", "--params", "qL,ELS,ELD", "--starts", "4", "--out",
+                                 (dir / "out").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json fit = read_json(dir / "out" / "fit.json");
+  EXPECT_TRUE(fit["shape_only"].get<bool>());
+  EXPECT_NE(run.out.find("by shape"), std::string::npos) << run.out;
+  EXPECT_TRUE(fit["quality"]["fA_correlation"].is_number());
+}
+
+}  // namespace
