@@ -20,8 +20,10 @@ void run_parameters(const ParametersArgs& args) {
   const model::Parameters parameters = args.model.parameters(circuit);
   if (args.json) {
     nlohmann::ordered_json out = nlohmann::ordered_json::array();
-    for (const auto& p : parameters.items)
+    for (const auto& p : parameters.items) {
       out.push_back({{"name", p.name}, {"value", p.value}, {"unit", p.unit}, {"meaning", p.meaning}});
+      if (p.has_range()) out.back()["range"] = {p.range_low, p.range_high};  // a fit's default bounds
+    }
     std::cout << out.dump(2) << '\n';
     return;
   }
@@ -31,14 +33,18 @@ void run_parameters(const ParametersArgs& args) {
     unit_width = std::max(unit_width, p.unit.size());
   }
   const int nw = static_cast<int>(name_width), uw = static_cast<int>(unit_width);
-  std::printf("%-*s  %-16s  %-*s  %s\n", nw, "name", "value", uw, "unit", "meaning");
-  for (const auto& p : parameters.items)
-    std::printf("%-*s  %-16.10g  %-*s  %s\n", nw, p.name.c_str(), p.value, uw, p.unit.c_str(), p.meaning.c_str());
+  std::printf("%-*s  %-16s  %-*s  %-21s  %s\n", nw, "name", "value", uw, "unit", "range (fit bounds)", "meaning");
+  for (const auto& p : parameters.items) {
+    char range[64] = "";
+    if (p.has_range()) std::snprintf(range, sizeof range, "%.4g-%.4g", p.range_low, p.range_high);
+    std::printf("%-*s  %-16.10g  %-*s  %-21s  %s\n", nw, p.name.c_str(), p.value, uw, p.unit.c_str(), range,
+                p.meaning.c_str());
+  }
 }
 
 void add_parameters_command(CLI::App& root) {
   auto args = std::make_shared<ParametersArgs>();
-  auto* cmd = root.add_subcommand("parameters", "List every model parameter with value, unit and meaning");
+  auto* cmd = root.add_subcommand("parameters", "List every model parameter with value, unit, physiological range and meaning");
   args->model.add_to(*cmd);
   cmd->add_flag("--json", args->json, "Print JSON instead of a table");
   cmd->callback([args] { run_parameters(*args); });

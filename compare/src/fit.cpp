@@ -1,10 +1,9 @@
 #include "bcg/compare/fit.hpp"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <atomic>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <mutex>
 #include <numeric>
@@ -410,17 +409,29 @@ StartOutcome minimise(const Problem& pb, const std::vector<double>& full, const 
   return out;
 }
 
-// Runs f(i) for i < count on `threads` threads.
+// Runs f(i) for i < count on `threads` threads; the first exception any of
+// them throws is thrown again here, once all have stopped.
 template <class F>
 void parallel_for(std::size_t count, std::size_t threads, F f) {
   std::atomic<std::size_t> next{0};
+  std::exception_ptr first_error;
+  std::mutex error_mutex;
   auto work = [&] {
-    for (std::size_t i; (i = next.fetch_add(1)) < count;) f(i);
+    for (std::size_t i; (i = next.fetch_add(1)) < count;) {
+      try {
+        f(i);
+      } catch (...) {
+        const std::lock_guard lock(error_mutex);
+        if (!first_error) first_error = std::current_exception();
+        next.store(count);
+      }
+    }
   };
   std::vector<std::thread> pool;
   for (std::size_t t = 1; t < std::min(threads, count); ++t) pool.emplace_back(work);
   work();
   for (auto& t : pool) t.join();
+  if (first_error) std::rethrow_exception(first_error);
 }
 
 // n / n_eff for correlated residuals: 1 + 2 sum of the circular
