@@ -25,7 +25,6 @@ namespace model = bcg::model;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr std::size_t kShiftSamples = 260;  // the measured cycle starts 0.26 s into the model's
 
 struct Truth {
