@@ -5,10 +5,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <ostream>
 #include <set>
 
 #include <nlohmann/json.hpp>
 
+#include "bcg/build.hpp"
 #include "support.hpp"
 
 namespace {
@@ -37,10 +39,14 @@ const std::vector<Case> kCases = {
     {"compliant_strong", 23, {{"ELD", 0.8 * 0.04}, {"ELS", 1.2 * 1.375}}},
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 class FitCli : public ::testing::TestWithParam<Case> {};
 
 TEST_P(FitCli, RecoversTheModelThatMadeTheRecording) {
   const Case& c = GetParam();
+  if (bcg::built_with_address_sanitizer && c.seed != kCases.front().seed)
+    GTEST_SKIP() << "one case under AddressSanitizer (a minute each); the Release build runs all three";
   ScratchDir dir;
   const auto recording = (dir / "rec.flac").string();
   std::vector<std::string> synth = {"synth", "--out", recording, "--minutes", "10", "--seed", std::to_string(c.seed)};
