@@ -1,11 +1,9 @@
 // bcg fit RECORDING | --template DIR/template.csv: the model's parameters
 // that explain a measured BCG template, with their intervals, and the
 // hemodynamics that follow (compare/fit.hpp says how).
-#include <charconv>
 #include <cstdio>
 #include <fstream>
 #include <memory>
-#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -14,6 +12,7 @@
 #include "bcg/compare/sources.hpp"
 #include "bcg/error.hpp"
 #include "commands.hpp"
+#include "fit_outputs.hpp"
 #include "model_options.hpp"
 #include "output_dir.hpp"
 #include "process_run.hpp"
@@ -34,42 +33,6 @@ struct FitArgs {
   std::string out;
   bool force = false;
 };
-
-std::vector<std::string> split_commas(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
-double parse_bound(const std::string& text, const std::string& where) {
-  double v = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v))
-    fail_usage(where, "'" + text + "'", "a number");
-  return v;
-}
-
-std::vector<compare::FittedParameterSpec> parameter_specs(const FitArgs& args) {
-  std::vector<compare::FittedParameterSpec> specs;
-  for (const auto& name : split_commas(args.params)) specs.push_back({name, 0.0, 0.0});
-  if (specs.empty()) fail_usage("--params", "'" + args.params + "'", "NAME[,NAME...], e.g. qL,ELS,ELD");
-  std::set<std::string> bounded;
-  for (const auto& b : args.bounds) {
-    const auto eq = b.find('='), colon = b.find(':', eq == std::string::npos ? 0 : eq);
-    if (eq == std::string::npos || colon == std::string::npos)
-      fail_usage("--bounds", "'" + b + "'", "NAME=LOW:HIGH");
-    const std::string name = b.substr(0, eq);
-    auto it = std::find_if(specs.begin(), specs.end(), [&](const auto& s) { return s.name == name; });
-    if (it == specs.end()) fail_usage("--bounds " + b, "bounds for " + name, "a parameter named in --params");
-    if (!bounded.insert(name).second) fail_usage("--bounds", name + " twice", "one --bounds per parameter");
-    it->low = parse_bound(b.substr(eq + 1, colon - eq - 1), "--bounds " + b);
-    it->high = parse_bound(b.substr(colon + 1), "--bounds " + b);
-    if (it->low == 0.0 && it->high == 0.0) fail_usage("--bounds " + b, "0:0", "LOW:HIGH with LOW < HIGH");
-  }
-  return specs;
-}
 
 nlohmann::json read_json(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -135,37 +98,6 @@ compare::FitTarget target_from_template(const FitArgs& args, std::vector<std::st
                              summary["median_beat_s"].get<double>(), mass, shape_only, std::move(signals), band);
 }
 
-void write_cycles(const std::filesystem::path& path, const compare::FitTarget& target, const compare::FitResult& fit) {
-  const char* unit = target.shape_only ? "raw" : nullptr;
-  auto name = [&](const char* signal, const char* which, const char* si_unit) {
-    return std::string(signal) + "_" + which + "_" + (unit ? unit : si_unit);
-  };
-  std::string csv = "t_s";
-  for (const auto& [signal, u] : {std::pair{"fA", "dyne"}, {"fV", "g_cm_s"}, {"fD", "g_cm"}})
-    for (const char* which : {"measured", "fitted", "initial"}) csv += "," + name(signal, which, u);
-  csv += '\n';
-  const auto& m = target.measured;
-  const auto& f = fit.fitted_cycle;
-  const auto& i = fit.initial_cycle;
-  auto put = [&](double v) {
-    char buffer[32];
-    csv += ',';
-    csv.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, v).ptr);
-  };
-  auto value = [](const std::vector<double>& x, std::size_t k) {
-    return k < x.size() ? x[k] : std::numeric_limits<double>::quiet_NaN();
-  };
-  for (std::size_t k = 0; k < m.fA_dyne.size(); ++k) {
-    char buffer[32];
-    csv.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, double(k) * m.dt_s).ptr);
-    for (const auto* s : {&m.fA_dyne, &f.fA_dyne, &i.fA_dyne, &m.fV_g_cm_s, &f.fV_g_cm_s, &i.fV_g_cm_s, &m.fD_g_cm,
-                          &f.fD_g_cm, &i.fD_g_cm})
-      put(value(*s, k));
-    csv += '\n';
-  }
-  write_text_file(path, csv);
-}
-
 void print_fit(const compare::FitResult& fit) {
   for (const auto& p : fit.parameters)
     std::printf("%-8s %12.6g  95 %% [%.6g, %.6g]  %s%s\n", p.name.c_str(), p.value, p.ci95_low, p.ci95_high,
@@ -185,13 +117,7 @@ void run_fit(FitArgs args) {
   for (const auto& assignment : args.sets)
     (assignment.rfind("dsp.", 0) == 0 ? args.pipeline.sets : args.model.sets).push_back(assignment);
   auto signals = split_commas(args.signals);
-  compare::FitConfig config;
-  config.parameters = parameter_specs(args);
-  config.threads = args.threads;
-  if (args.starts < 1) fail_usage("--starts", "0", "at least 1");
-  config.starts = args.starts;
-  if (args.max_iterations < 1) fail_usage("--max-iterations", "0", "at least 1");
-  config.max_iterations = args.max_iterations;
+  const auto config = fit_config("--params", args.params, args.bounds, args.starts, args.max_iterations, args.threads);
   const auto circuit = args.model.circuit();
   const auto parameters = args.model.parameters(circuit);
   if (args.mass_kg) checked_mass(*args.mass_kg);
@@ -226,8 +152,7 @@ void run_fit(FitArgs args) {
   }
 
   const auto fit = compare::fit(circuit, parameters, target, config);
-  write_text_file(out.path() / "fit.json", compare::fit_json(fit));
-  write_cycles(out.path() / "fit_cycles.csv", target, fit);
+  write_fit_outputs(out.path(), target, fit);
   const model::SimulationConfig simulation;  // as bcg simulate runs it, so --parameters repeats it
   write_parameters_toml(out.path() / "parameters.toml", circuit, fit.fitted, simulation);
   const auto sim = model::simulate(circuit, fit.fitted, simulation);
