@@ -2,6 +2,7 @@
 #include "bcg/compare/report.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -123,12 +124,21 @@ std::vector<double> last_cycle(const std::vector<double>& series, const model::S
           series.begin() + std::ptrdiff_t(range.first + range.count)};
 }
 
-Figure pv_loop(const model::Simulation& sim, const model::Circuit& c) {
-  Figure f{"Left ventricle: pressure-volume loop (last cycle)", "V_L [ml]", "P_L [mmHg]", {}, {}, 760, 440, false, {}, 0.0};
-  auto v = last_cycle(sim.volume_ml[c.left_ventricle], sim);
-  auto p = last_cycle(sim.pressure_mmHg[c.left_ventricle], sim);
-  v.push_back(v.front()), p.push_back(p.front());  // close the loop
-  f.series.push_back({"", v, p, {}, Series::Style::line, simulated_colour, 2.0});
+struct Loop {
+  const model::Simulation* simulation;
+  std::string title;  // legend entry; empty: none
+  const char* colour;
+};
+
+Figure pv_loop(const std::string& title, const std::vector<Loop>& loops, const model::Circuit& c) {
+  Figure f{title, "V_L [ml]", "P_L [mmHg]", {}, {}, 760, 440, loops.size() > 1, {}, 0.0};
+  for (const auto& loop : loops) {
+    const auto& sim = *loop.simulation;
+    auto v = last_cycle(sim.volume_ml[c.left_ventricle], sim);
+    auto p = last_cycle(sim.pressure_mmHg[c.left_ventricle], sim);
+    v.push_back(v.front()), p.push_back(p.front());  // close the loop
+    f.series.push_back({loop.title, v, p, {}, Series::Style::line, loop.colour, 2.0});
+  }
   return f;
 }
 
@@ -168,6 +178,65 @@ Figure epochs_figure(const dsp::TemplateResult& r) {
     f.series.push_back({title, times(e.result->acc.size(), e.result->dt_s), e.result->acc, {}, Series::Style::line,
                         palette[k++ % 7], 1.3});
   }
+  return f;
+}
+
+// ---- the fit's figures -----------------------------------------------------
+
+constexpr const char* starting_colour = "#999999";
+
+// Axis labels of f_A, f_V, f_D: CGS forces, or the sensor's units when the
+// template was fitted by shape.
+std::array<std::string, 3> fit_signal_labels(const FitTarget& target, const dsp::TemplateResult& r) {
+  if (!target.shape_only) return {"f_A [dyne]", "f_V [g cm/s]", "f_D [g cm]"};
+  const std::string u = acc_unit(r);
+  return {"acceleration [" + u + "]", "velocity [" + u + " s]", "displacement [" + u + " s^2]"};
+}
+
+std::vector<Figure> fit_cycle_figures(const FitReport& fit, const dsp::TemplateResult& r) {
+  const auto& m = fit.target->measured;
+  const auto& f = fit.result->fitted_cycle;
+  const auto& i = fit.result->initial_cycle;
+  const auto labels = fit_signal_labels(*fit.target, r);
+  const char* names[] = {"fA", "fV", "fD"};
+  const std::vector<double>* measured[] = {&m.fA_dyne, &m.fV_g_cm_s, &m.fD_g_cm};
+  const std::vector<double>* fitted[] = {&f.fA_dyne, &f.fV_g_cm_s, &f.fD_g_cm};
+  const std::vector<double>* initial[] = {&i.fA_dyne, &i.fV_g_cm_s, &i.fD_g_cm};
+  std::vector<Figure> figures;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& signals = fit.target->signals;
+    const bool fitted_to = std::find(signals.begin(), signals.end(), names[k]) != signals.end();
+    const std::string signal = std::string(names[k]).insert(1, "_");
+    Figure fig{signal + ": measured, fitted and at the starting values" + (fitted_to ? "" : " (not in the objective)"),
+               "t from the reference peak [s]", labels[k], {}, {}, 760, 320, true, {}, 0.0};
+    const auto x = times(measured[k]->size(), m.dt_s);
+    fig.series.push_back({"starting values", x, *initial[k], {}, Series::Style::line, starting_colour, 1.4});
+    fig.series.push_back({"measured", x, *measured[k], {}, Series::Style::line, measured_colour, 1.8});
+    fig.series.push_back({"fitted", x, *fitted[k], {}, Series::Style::line, simulated_colour, 1.8});
+    figures.push_back(std::move(fig));
+  }
+  return figures;
+}
+
+// The objective along one parameter, the 95 % interval shaded and the fitted value marked.
+Figure profile_figure(const FittedParameter& p, const std::vector<ProfilePoint>& profile, double optimum) {
+  Figure f{"Objective along " + p.name + " (the other parameters re-fitted)", p.name + " [" + p.unit + "]",
+           "weighted sum of squares", {}, {}, 760, 300, true, {}, 0.0};
+  Series curve{"objective", {}, {}, {}, Series::Style::line, "#000000", 1.5};
+  double low = optimum, high = optimum;
+  for (const auto& point : profile) {
+    curve.x.push_back(point.value), curve.y.push_back(point.objective);
+    if (std::isfinite(point.objective)) low = std::min(low, point.objective), high = std::max(high, point.objective);
+  }
+  if (!(high > low)) high = low + std::max(1.0, std::abs(low));  // a flat profile still gets an axis
+  Series samples = curve;
+  samples.title.clear();
+  samples.style = Series::Style::points;
+  f.series.push_back({"95 % interval", {p.ci95_low, p.ci95_high}, {low, low}, {high, high}, Series::Style::band,
+                      "#E69F00", 1.0});
+  f.series.push_back(std::move(curve));
+  f.series.push_back(std::move(samples));
+  f.series.push_back({"fitted value", {p.value, p.value}, {low, high}, {}, Series::Style::line, simulated_colour, 1.5});
   return f;
 }
 
@@ -298,11 +367,168 @@ std::string model_section(const ReportInput& in, const std::vector<std::string>&
   return s.str();
 }
 
+// ---- the Fit section -------------------------------------------------------
+
+std::string interval(double low, double high, const char* format) {
+  return "[" + number(low, format) + ", " + number(high, format) + "]";
+}
+
+// Why a parameter is not identifiable, in words a reader without the
+// linear algebra follows (compare/fit.hpp's reasons; any other verbatim).
+std::string plain_reason(const FittedParameter& p) {
+  const std::string& why = p.why_not;
+  if (why.rfind("the data do not determine it", 0) == 0)
+    return "the template does not change when it changes: the data say nothing about it";
+  if (why.rfind("its 95 % interval reaches a bound", 0) == 0)
+    return "its 95 % interval reaches a bound of the range searched: the data do not pin it down inside " +
+           interval(p.low, p.high, "%.4g");
+  if (why.rfind("correlation ", 0) == 0) {
+    const auto with = why.find(" with ");
+    if (with != std::string::npos) {
+      const double r = std::atof(why.c_str() + 12);
+      return "it trades off against " + escape(why.substr(with + 6)) + " (correlation " + number(r, "%.2f") +
+             "): the data fix a combination of the two, not each";
+    }
+  }
+  return escape(why);
+}
+
+std::string fit_parameter_table(const FitResult& fit) {
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& p : fit.parameters)
+    rows.push_back({escape(p.name), escape(p.unit), number(p.value), interval(p.ci95_low, p.ci95_high, "%.4g"),
+                    number(p.initial), interval(p.low, p.high, "%.4g"),
+                    p.identifiable ? std::string("yes") : "no: " + plain_reason(p)});
+  return table({"parameter", "unit", "fitted", "95 % interval", "starting value", "bounds searched", "identifiable"},
+               rows);
+}
+
+std::string fit_correlation_table(const FitResult& fit) {
+  std::vector<std::string> header{""};
+  for (const auto& p : fit.parameters) header.push_back(escape(p.name));
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t i = 0; i < fit.parameters.size(); ++i) {
+    std::vector<std::string> row{escape(fit.parameters[i].name)};
+    for (std::size_t j = 0; j < fit.parameters.size(); ++j)
+      row.push_back(i == j ? std::string("1") : number(fit.correlation[i][j], "%+.3f"));
+    rows.push_back(std::move(row));
+  }
+  return table(header, rows);
+}
+
+std::string fit_hemodynamics_table(const FitResult& fit, const model::Metrics& start) {
+  const auto& m = fit.hemodynamics;
+  const auto& c = fit.hemodynamics_ci95;
+  std::vector<std::vector<std::string>> rows;
+  auto add = [&](const std::string& name, const char* unit, double value, const Interval& i, double initial) {
+    rows.push_back({name, unit, number(value, "%.1f"), interval(i.low, i.high, "%.1f"), number(initial, "%.1f")});
+  };
+  const struct {
+    const char* side;
+    const model::VentricleMetrics &fitted, &start;
+    const HemodynamicIntervals::Ventricle& ci;
+  } ventricles[] = {{"LV", m.left, start.left, c.left}, {"RV", m.right, start.right, c.right}};
+  for (const auto& v : ventricles) {
+    const std::string side = v.side;
+    add(side + " EDV", "ml", v.fitted.EDV, v.ci.EDV, v.start.EDV);
+    add(side + " ESV", "ml", v.fitted.ESV, v.ci.ESV, v.start.ESV);
+    add(side + " SV", "ml", v.fitted.SV, v.ci.SV, v.start.SV);
+    add(side + " EF", "%", v.fitted.EF, v.ci.EF, v.start.EF);
+    add(side + " CO", "l/min", v.fitted.CO, v.ci.CO, v.start.CO);
+    add(side + " EDP", "mmHg", v.fitted.EDP, v.ci.EDP, v.start.EDP);
+  }
+  add("aortic systolic", "mmHg", m.aortic_systolic, c.aortic_systolic, start.aortic_systolic);
+  add("aortic diastolic", "mmHg", m.aortic_diastolic, c.aortic_diastolic, start.aortic_diastolic);
+  add("aortic mean", "mmHg", m.aortic_mean, c.aortic_mean, start.aortic_mean);
+  return table({"", "unit", "fitted", "95 % interval", "starting values"}, rows);
+}
+
+std::string fit_method_table(const FitReport& in, const std::string& fA_unit) {
+  const auto& fit = *in.result;
+  const auto& target = *in.target;
+  std::string signals;
+  for (const auto& s : target.signals) signals += (signals.empty() ? "" : ", ") + std::string(s).insert(1, "_");
+  std::vector<std::vector<std::string>> rows{
+      {"method", escape(fit.method)},
+      {"signals in the objective", signals},
+      {"heart period the model ran at", number(target.heart_period_s, "%.3f") + " s (the measured median beat)"},
+      {"beats in the template", std::to_string(target.beats)},
+      {"model runs", std::to_string(fit.evaluations)},
+      {"starts", std::to_string(fit.starts) + " (" + std::to_string(fit.starts_converged) + " converged, " +
+                     std::to_string(fit.starts_at_best) + " at the best optimum)"},
+      {"best start", (fit.converged ? "converged: " : "not converged: ") + escape(fit.termination)},
+      {"objective (weighted sum of squares)", number(fit.objective, "%.6g")},
+      {"residuals", std::to_string(fit.residuals) + " (effectively " + number(fit.effective_residuals, "%.0f") +
+                        " independent)"},
+      {"f_A correlation, measured vs fitted", number(fit.fA_correlation, "%.4f")},
+      {"f_A RMSE", number(fit.rmse, "%.4g") + " " + escape(fA_unit)},
+      {"shift (measured later than the model)", number(1000 * fit.shift_s, "%.0f") + " ms"}};
+  if (fit.shape_only) rows.push_back({"amplitude (model to sensor units)", number(fit.amplitude, "%.4g")});
+  return table({"", ""}, rows);
+}
+
+std::string fit_section(const ReportInput& in, const std::vector<std::string>& cycles,
+                        const std::vector<std::string>& profiles, const std::string& loops) {
+  const auto& fit = *in.fit->result;
+  std::ostringstream s;
+  s << "<section id=\"fit\"><h2>Fit</h2>\n";
+  if (!fit.converged)
+    s << "<p class=\"warn\"><strong>The fit did not converge.</strong> The best start's minimiser stopped before "
+         "meeting its tolerance (" << escape(fit.termination)
+      << "): the values below are where it stopped, not an optimum, and their intervals mean little. Fit again "
+         "with more iterations or more starts.</p>\n";
+  if (fit.shape_only)
+    s << "<p class=\"warn\"><strong>Fitted by shape only.</strong> The BCG channel is in unknown units ("
+      << escape(acc_unit(*in.measured))
+      << "): the model's amplitude was a free scale fitted with the rest (" << number(fit.amplitude, "%.4g")
+      << " sensor units per dyne), and no mass entered. Only the template's shape informs the parameters; a "
+         "parameter that mainly scales the BCG cannot be determined this way.</p>\n";
+  std::size_t unidentifiable = 0;
+  for (const auto& p : fit.parameters) unidentifiable += p.identifiable ? 0 : 1;
+  s << "<p>The model's parameters below were fitted to the template by weighted least squares, each sample "
+       "weighted by the template's standard error there; the others stayed at the values the fit started from, "
+       "with the heart period set to the measured median beat. The shift between the cycles"
+    << (fit.shape_only ? " and the amplitude were" : " was") << " fitted with them. "
+    << (unidentifiable == 0 ? std::string("Every fitted parameter is identifiable from these data.")
+                            : std::to_string(unidentifiable) + " of " + std::to_string(fit.parameters.size()) +
+                                  " fitted parameters are not identifiable from these data: their values are "
+                                  "not to be read as measurements.")
+    << "</p>\n";
+  s << fit_parameter_table(fit);
+  s << "<h3>Measured, fitted and starting cycles</h3>\n<p>Each model band-passed like the measurement and shifted"
+    << (fit.shape_only ? " and scaled" : "")
+    << " onto it; grey: the model at the starting values, with only its shift" << (fit.shape_only ? " and scale" : "")
+    << " fitted.</p>\n";
+  for (const auto& svg : cycles) s << "<figure>" << svg << "</figure>\n";
+  s << "<h3>Correlations of the fitted parameters</h3>\n<p>From their covariance at the optimum; near +-1: the data "
+       "determine a combination of the two, not each.</p>\n"
+    << fit_correlation_table(fit);
+  if (!profiles.empty()) {
+    s << "<h3>Profiles of the objective</h3>\n<p>The weighted sum of squares with one parameter held at each "
+         "value and the others re-fitted; shaded: its 95 % interval. A profile that is flat over the range, or "
+         "whose lowest point is not at the fitted value, says the interval is not to be trusted.</p>\n";
+    for (const auto& svg : profiles) s << "<figure>" << svg << "</figure>\n";
+  }
+  s << "<h3>Hemodynamics of the fitted model</h3>\n<p>Metrics of the last cycle, as in the Simulator section; "
+       "intervals propagated from the parameters' covariance. Starting values: the model before the fit, at the "
+       "same heart period."
+    << (unidentifiable ? " With parameters that are not identifiable, these intervals are linearised over a wide "
+                         "range and may leave the physical one: read them as undetermined."
+                       : "")
+    << "</p>\n"
+    << fit_hemodynamics_table(fit, in.fit->initial->metrics) << "<figure>" << loops << "</figure>\n";
+  s << "<h3>How it was fitted</h3>\n"
+    << fit_method_table(*in.fit, fit.shape_only ? acc_unit(*in.measured) : "dyne") << "</section>\n";
+  return s.str();
+}
+
 }  // namespace
 
 std::string report_html(const ReportInput& in) {
   if (!in.recording || !in.measured || !in.circuit || !in.simulation || !in.comparison)
     throw Error(ErrorKind::usage, "report", "an incomplete report input", "recording, template, simulation, comparison");
+  if (in.fit && (!in.fit->target || !in.fit->result || !in.fit->fitted || !in.fit->initial))
+    throw Error(ErrorKind::usage, "report", "an incomplete fit input", "target, result, fitted and initial simulations");
   const auto& r = *in.measured;
   const auto& c = *in.comparison;
   const double dt = c.measured_aligned.dt_s;
@@ -316,11 +542,24 @@ std::string report_html(const ReportInput& in) {
                            c.simulated.fV_g_cm_s, dt));
   figures.push_back(versus("f_D: measured versus simulated", "f_D [g cm]", c.measured_aligned.fD_g_cm,
                            c.simulated.fD_g_cm, dt));
-  figures.push_back(pv_loop(*in.simulation, *in.circuit));
+  figures.push_back(pv_loop("Left ventricle: pressure-volume loop (last cycle)", {{in.simulation, "", simulated_colour}},
+                            *in.circuit));
   figures.push_back(wiggers(*in.simulation, *in.circuit));
   figures.push_back(lv_volume(*in.simulation, *in.circuit));
   const bool with_epochs = !r.epochs.empty();
   if (with_epochs) figures.push_back(epochs_figure(r));
+  // The fit's figures after every other, so that the report without a fit is drawn as before.
+  const std::size_t first_fit_figure = figures.size();
+  if (in.fit) {
+    const auto& fit = *in.fit->result;
+    for (auto& f : fit_cycle_figures(*in.fit, r)) figures.push_back(std::move(f));
+    for (std::size_t j = 0; j < fit.profiles.size() && j < fit.parameters.size(); ++j)
+      figures.push_back(profile_figure(fit.parameters[j], fit.profiles[j], fit.objective));
+    figures.push_back(pv_loop("Left ventricle: pressure-volume loops, fitted and at the starting values (last cycle)",
+                              {{in.fit->initial, "starting values", starting_colour},
+                               {in.fit->fitted, "fitted", simulated_colour}},
+                              *in.circuit));
+  }
   const auto svgs = render_svg(figures);
 
   std::ostringstream html;
@@ -333,7 +572,8 @@ std::string report_html(const ReportInput& in) {
        << " against the closed-loop model of Guidoboni et al. (2019).</p>\n";
   html << "<nav><a href=\"#recording\">Recording</a><a href=\"#beats\">Beats</a><a href=\"#template\">Template</a>"
        << "<a href=\"#comparison\">Model vs measurement</a><a href=\"#model\">Simulator</a>"
-       << (with_epochs ? "<a href=\"#epochs\">Epochs</a>" : "") << "<a href=\"#provenance\">Provenance</a></nav>\n";
+       << (in.fit ? "<a href=\"#fit\">Fit</a>" : "") << (with_epochs ? "<a href=\"#epochs\">Epochs</a>" : "")
+       << "<a href=\"#provenance\">Provenance</a></nav>\n";
   html << recording_section(in);
   html << beats_section(r, svgs[0], svgs[1]);
   html << "<section id=\"template\"><h2>Template</h2>\n<p>" << r.overall.count << " kept beats, each resampled to "
@@ -342,6 +582,10 @@ std::string report_html(const ReportInput& in) {
        << "</figure>\n</section>\n";
   html << comparison_section(in, {svgs[3], svgs[4], svgs[5]});
   html << model_section(in, {svgs[6], svgs[7], svgs[8]});
+  if (in.fit) {
+    const auto at = svgs.begin() + std::ptrdiff_t(first_fit_figure);
+    html << fit_section(in, {at, at + 3}, {at + 3, svgs.end() - 1}, svgs.back());
+  }
   if (with_epochs) {
     html << "<section id=\"epochs\"><h2>Epochs</h2>\n";
     std::vector<std::vector<std::string>> rows;

@@ -11,7 +11,11 @@
 // with a timeline and a histogram of beat lengths; the kept beats under the
 // template and its SD band; measured versus simulated f_A, f_V, f_D with the
 // I-N waves; the simulator's PV loop, Wiggers diagram and Table-2 metrics
-// beside the paper's; per-epoch templates when there are epochs.
+// beside the paper's; per-epoch templates when there are epochs; and, when
+// the model was fitted to the template (compare/fit.hpp), the fit: its
+// parameters with intervals and identifiability, measured versus fitted
+// versus starting cycles, the parameters' correlations, the objective's
+// profiles, the fitted PV loop and hemodynamics with intervals.
 #pragma once
 
 #include <string>
@@ -19,6 +23,7 @@
 
 #include "bcg/acquisition.hpp"
 #include "bcg/compare.hpp"
+#include "bcg/compare/fit.hpp"
 #include "bcg/dsp.hpp"
 #include "bcg/model/circuit.hpp"
 #include "bcg/model/simulate.hpp"
@@ -32,6 +37,16 @@ struct Provenance {
   std::string config_toml;  ///< the whole config used
 };
 
+/// The Fit section: a fit of `circuit` to the template, and the model run at
+/// the fitted values and at the values the fit started from (both at the
+/// measured heart period, as the fit ran it).
+struct FitReport {
+  const FitTarget* target = nullptr;
+  const FitResult* result = nullptr;
+  const model::Simulation* fitted = nullptr;   ///< model::simulate at result->fitted
+  const model::Simulation* initial = nullptr;  ///< the same with each fitted parameter at its initial value
+};
+
 struct ReportInput {
   const acquisition::Recording* recording = nullptr;
   std::string acc_channel, reference_channel;
@@ -41,6 +56,7 @@ struct ReportInput {
   const model::Simulation* simulation = nullptr;
   const Comparison* comparison = nullptr;
   Provenance provenance;
+  const FitReport* fit = nullptr;  ///< nullptr: no Fit section
 };
 
 /// The whole report as one HTML document. Throws bcg::Error if gnuplot fails.
