@@ -5,6 +5,8 @@
 //   bcg::compare::ReportInput in;
 //   in.recording = &recording;  in.measured = &template_result;
 //   in.circuit = &circuit;      in.simulation = &sim;  in.comparison = &comparison;
+//   bcg::compare::FitReport fit{&target, &fit_result, &fitted_sim, &initial_sim};
+//   in.fit = &fit;              // optional: the Fit section
 //   std::string html = bcg::compare::report_html(in);
 //
 // Sections: the recording's facts and the run's provenance; beat statistics
