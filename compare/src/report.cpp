@@ -489,7 +489,10 @@ std::string fit_section(const ReportInput& in, const std::vector<std::string>& c
        "weighted by the template's standard error there; the others stayed at the values the fit started from, "
        "with the heart period set to the measured median beat. The shift between the cycles"
     << (fit.shape_only ? " and the amplitude were" : " was") << " fitted with them. "
-    << (unidentifiable == 0 ? std::string("Every fitted parameter is identifiable from these data.")
+    << (unidentifiable == 0 ? std::string(fit.converged ? "Every fitted parameter is identifiable from these data."
+                                                        : "Where the minimiser stopped, every fitted parameter "
+                                                          "looks identifiable; short of an optimum that says "
+                                                          "little.")
                             : std::to_string(unidentifiable) + " of " + std::to_string(fit.parameters.size()) +
                                   " fitted parameters are not identifiable from these data: their values are "
                                   "not to be read as measurements.")
