@@ -252,7 +252,7 @@ TEST_F(ReportFit, ItsIntervalsHoldTheHeartTheRecordingWasMadeFrom) {
   const auto sidecar = json::parse(read_text(recording() + ".json"));
   std::map<std::string, double> truth{{"qL", sidecar["model"]["parameters"]["qL"].get<double>()},
                                       {"ELD", sidecar["model"]["parameters"]["ELD"].get<double>()},
-                                      {"ELS", 1.375}};  // the paper's ELS (its parameter table), which synth left as it is
+                                      {"ELS", 1.375}};  // the paper's ELS, which synth left as it is
   for (const auto& [name, value] : truth) {
     const auto [low, high] = parse_interval(parameters.at(name)[3]);
     EXPECT_LE(low, value) << name;
@@ -325,7 +325,8 @@ TEST_F(ReportFit, BadFitInputIsRefusedAsBcgFitRefusesIt) {
     EXPECT_EQ(std::count(by_report.err.begin(), by_report.err.end(), '\n'), 1) << by_report.err;
     EXPECT_FALSE(fs::exists(out)) << c[0];
     for (const auto& entry : fs::directory_iterator(root()))
-      EXPECT_EQ(entry.path().filename().string().find("refused."), std::string::npos) << "left behind: " << entry.path();
+      EXPECT_EQ(entry.path().filename().string().find("refused."), std::string::npos)
+          << "left behind: " << entry.path();
   }
   EXPECT_NE(run_bcg({"report", recording(), "--fit", "qX", "--out", (root() / "refused").string()})
                 .err.find("unknown parameter 'qX'"),

@@ -531,7 +531,8 @@ std::string report_html(const ReportInput& in) {
   if (!in.recording || !in.measured || !in.circuit || !in.simulation || !in.comparison)
     throw Error(ErrorKind::usage, "report", "an incomplete report input", "recording, template, simulation, comparison");
   if (in.fit && (!in.fit->target || !in.fit->result || !in.fit->fitted || !in.fit->initial))
-    throw Error(ErrorKind::usage, "report", "an incomplete fit input", "target, result, fitted and initial simulations");
+    throw Error(ErrorKind::usage, "report", "an incomplete fit input",
+                "target, result, fitted and initial simulations");
   const auto& r = *in.measured;
   const auto& c = *in.comparison;
   const double dt = c.measured_aligned.dt_s;
@@ -545,8 +546,8 @@ std::string report_html(const ReportInput& in) {
                            c.simulated.fV_g_cm_s, dt));
   figures.push_back(versus("f_D: measured versus simulated", "f_D [g cm]", c.measured_aligned.fD_g_cm,
                            c.simulated.fD_g_cm, dt));
-  figures.push_back(pv_loop("Left ventricle: pressure-volume loop (last cycle)", {{in.simulation, "", simulated_colour}},
-                            *in.circuit));
+  figures.push_back(pv_loop("Left ventricle: pressure-volume loop (last cycle)",
+                            {{in.simulation, "", simulated_colour}}, *in.circuit));
   figures.push_back(wiggers(*in.simulation, *in.circuit));
   figures.push_back(lv_volume(*in.simulation, *in.circuit));
   const bool with_epochs = !r.epochs.empty();
