@@ -144,6 +144,7 @@ TEST(Fit, IntervalsHoldTheTruthAtAboutTheirNominalRate) {
     const auto target = noisy_target(truth, sd, 100 + d, /*band_limited=*/true);
     const auto& circuit = model::default_circuit();
     auto config = config_for({"ELS"}, 1);
+    config.hemodynamic_draws = 0;  // the parameter's interval is what is checked here
     const auto fit = cmp::fit(circuit, circuit.parameters, target, config);
     const auto& p = fit.parameters.front();
     if (p.ci95_low <= truth.parameters.get("ELS") && truth.parameters.get("ELS") <= p.ci95_high) ++inside;
@@ -175,6 +176,14 @@ TEST(Fit, AParameterTheBcgCannotSeeIsNotIdentifiable) {
     EXPECT_TRUE(named(fit, name).identifiable) << name << ": " << named(fit, name).why_not;
     EXPECT_NEAR(named(fit, name).value, truth.parameters.get(name), 0.05 * truth.parameters.get(name)) << name;
   }
+  // The hemodynamics' intervals come from the model itself: physical even
+  // with an undetermined parameter among the draws.
+  const auto& ci = fit.hemodynamics_ci95;
+  EXPECT_GE(ci.left.EF.low, 0.0);
+  EXPECT_LE(ci.left.EF.high, 100.0);
+  EXPECT_GT(ci.aortic_diastolic.low, 0.0);
+  EXPECT_LE(ci.left.EF.low, fit.hemodynamics.left.EF);
+  EXPECT_GE(ci.left.EF.high, fit.hemodynamics.left.EF);
   // Its interval spans more than a factor of 1.5 either way: no confident number.
   const auto& c15 = named(fit, "C15");
   EXPECT_GT(std::log(c15.ci95_high / c15.ci95_low), 2 * std::log(1.5));

@@ -7,6 +7,8 @@
 #include <limits>
 #include <mutex>
 #include <numeric>
+#include <optional>
+#include <random>
 #include <set>
 #include <thread>
 
@@ -459,9 +461,9 @@ std::array<double, 15> metric_vector(const model::Metrics& m) {
           m.right.SV, m.right.EF, m.right.CO, m.right.EDP, m.aortic_systolic, m.aortic_diastolic, m.aortic_mean};
 }
 
-HemodynamicIntervals intervals_from(const std::array<double, 15>& value, const std::array<double, 15>& half) {
+HemodynamicIntervals intervals_from(const std::array<double, 15>& low, const std::array<double, 15>& high) {
   std::array<Interval, 15> i;
-  for (std::size_t k = 0; k < 15; ++k) i[k] = {value[k] - half[k], value[k] + half[k]};
+  for (std::size_t k = 0; k < 15; ++k) i[k] = {low[k], high[k]};
   HemodynamicIntervals h;
   h.left = {i[0], i[1], i[2], i[3], i[4], i[5]};
   h.right = {i[6], i[7], i[8], i[9], i[10], i[11]};
@@ -637,21 +639,21 @@ FitResult fit(const model::Circuit& circuit, const model::Parameters& parameters
   std::vector<double> r(m), d_shift(m), d_amplitude(m), plus(m), minus(m);
   residuals_of(pb, *at_best, shift, amplitude, r.data(), d_shift.data(), d_amplitude.data());
   Eigen::MatrixXd J(m, q);
-  std::vector<std::array<double, 15>> metric_slope(k);
-  std::vector<char> moved(k, 1);
   for (std::size_t j = 0; j < k; ++j) {
     const auto& c = pb.coordinates[j];
     const double h = c.step();
     std::vector<double> up = u, down = u;
     up[j] += h;
     down[j] -= h;
+    // Central differences; one-sided where the circuit refuses a side (a parameter at 0).
     const auto a = pb.run(up), b = pb.run(down);
-    if (!a || !b) fail_data("fit", "a model that does not run next to the optimum of " + c.name, "a model run that succeeds");
-    residuals_of(pb, *a, shift, amplitude, plus.data(), nullptr, nullptr);
-    residuals_of(pb, *b, shift, amplitude, minus.data(), nullptr, nullptr);
-    for (std::size_t i = 0; i < m; ++i) J(Eigen::Index(i), Eigen::Index(j)) = (plus[i] - minus[i]) / (2 * h);
-    const auto ma = metric_vector(a->metrics), mb = metric_vector(b->metrics);
-    for (std::size_t t = 0; t < 15; ++t) metric_slope[j][t] = (ma[t] - mb[t]) / (2 * h);
+    if (!a && !b) fail_data("fit", "a model that does not run next to the optimum of " + c.name, "a model run that succeeds");
+    if (a) residuals_of(pb, *a, shift, amplitude, plus.data(), nullptr, nullptr);
+    else plus = r;
+    if (b) residuals_of(pb, *b, shift, amplitude, minus.data(), nullptr, nullptr);
+    else minus = r;
+    const double width = (a ? h : 0.0) + (b ? h : 0.0);
+    for (std::size_t i = 0; i < m; ++i) J(Eigen::Index(i), Eigen::Index(j)) = (plus[i] - minus[i]) / width;
   }
   for (std::size_t i = 0; i < m; ++i) {
     J(Eigen::Index(i), Eigen::Index(k)) = d_shift[i];
@@ -737,24 +739,74 @@ FitResult fit(const model::Circuit& circuit, const model::Parameters& parameters
     result.parameters.push_back(fp);
   }
 
-  // ---- Hemodynamics: the delta method; an undetermined parameter counts with its whole range ----
+  // ---- Hemodynamics: the fit's parameter distribution carried through the model ----
+  // Draws from N(u*, Cov) in the internal coordinates (scaled by t / z, as the
+  // parameters' intervals are), drawn again while outside the bounds (then
+  // clamped); a parameter the data do not see is drawn uniformly over its
+  // bounds. The 2.5 and 97.5 percentiles of each metric over the runs are its
+  // interval: unlike a linearisation, they stay physical for a poorly
+  // determined parameter.
   {
     Eigen::MatrixXd c = covariance.topLeftCorner(Eigen::Index(k), Eigen::Index(k));
     for (std::size_t j = 0; j < k; ++j)
       if (unseen[j]) {
         c.row(Eigen::Index(j)).setZero();
         c.col(Eigen::Index(j)).setZero();
-        const double w = pb.coordinates[j].internal_high() - pb.coordinates[j].internal_low();
-        c(Eigen::Index(j), Eigen::Index(j)) = w * w / 12.0;  // uniform over the bounds
       }
-    const auto value = metric_vector(at_best->metrics);
-    std::array<double, 15> half{};
-    for (std::size_t t = 0; t < 15; ++t) {
-      Eigen::VectorXd g = Eigen::VectorXd::Zero(Eigen::Index(k));
-      for (std::size_t j = 0; j < k; ++j) g(Eigen::Index(j)) = metric_slope[j][t];
-      half[t] = t95 * std::sqrt(std::max(0.0, g.dot(c * g)));
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> spread(c);
+    const Eigen::MatrixXd root = spread.eigenvectors() *
+                                 spread.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
+                                 (t95 / 1.959963984540054);
+    std::mt19937_64 rng(config.seed);
+    std::normal_distribution<double> normal;
+    std::uniform_real_distribution<double> uniform;
+    std::vector<std::vector<double>> draws(config.hemodynamic_draws);
+    for (auto& d : draws) {
+      for (int attempt = 0;; ++attempt) {
+        Eigen::VectorXd z = Eigen::VectorXd::Zero(Eigen::Index(k));
+        for (Eigen::Index i = 0; i < z.size(); ++i) z(i) = normal(rng);
+        const Eigen::VectorXd x = root * z;
+        d.assign(k, 0.0);
+        bool inside = true;
+        for (std::size_t j = 0; j < k; ++j) {
+          const auto& co = pb.coordinates[j];
+          d[j] = unseen[j] ? co.internal_low() + uniform(rng) * (co.internal_high() - co.internal_low())
+                           : u[j] + x(Eigen::Index(j));
+          inside = inside && d[j] >= co.internal_low() && d[j] <= co.internal_high();
+        }
+        if (inside) break;
+        if (attempt == 20) {
+          for (std::size_t j = 0; j < k; ++j)
+            d[j] = std::clamp(d[j], pb.coordinates[j].internal_low(), pb.coordinates[j].internal_high());
+          break;
+        }
+      }
     }
-    result.hemodynamics_ci95 = intervals_from(value, half);
+    std::vector<std::optional<std::array<double, 15>>> metrics(draws.size());
+    parallel_for(draws.size(), threads, [&](std::size_t i) {
+      if (const auto run = pb.run(draws[i])) metrics[i] = metric_vector(run->metrics);
+    });
+    std::array<double, 15> low{}, high{};
+    for (std::size_t t = 0; t < 15; ++t) {
+      std::vector<double> values;
+      for (const auto& m : metrics)
+        if (m && std::isfinite((*m)[t])) values.push_back((*m)[t]);
+      // At least half the draws must run for the percentiles to mean something.
+      if (values.size() * 2 < draws.size() || values.empty()) {
+        low[t] = high[t] = kNaN;
+        continue;
+      }
+      std::sort(values.begin(), values.end());
+      auto percentile = [&](double q) {  // linear between order statistics, as numpy's default
+        const double at = q * double(values.size() - 1);
+        const auto i = std::size_t(at);
+        const double f = at - double(i);
+        return i + 1 < values.size() ? values[i] * (1 - f) + values[i + 1] * f : values[i];
+      };
+      low[t] = percentile(0.025);
+      high[t] = percentile(0.975);
+    }
+    result.hemodynamics_ci95 = intervals_from(low, high);
   }
 
   // ---- Quality and the cycles behind it ----

@@ -32,6 +32,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -86,6 +87,9 @@ struct FitConfig {
   /// Points of the objective along each parameter (the others re-fitted
   /// from the optimum); 0: none. For the report's profile plots.
   std::size_t profile_points = 0;
+  /// Parameter draws carried through the model for the hemodynamics' intervals.
+  std::size_t hemodynamic_draws = 200;
+  std::uint64_t seed = 1;        ///< of those draws: the same seed, the same intervals
   model::SimulationConfig simulation;  ///< what each model run is (default: as bcg simulate)
 };
 
@@ -98,7 +102,8 @@ struct FittedParameter {
   std::string why_not;                     ///< empty when identifiable
 };
 
-/// A metric and its 95 % interval, propagated from the parameters' covariance.
+/// A metric's 95 % interval: the percentiles of the metric over parameter
+/// draws from the fit's distribution (see FitConfig::hemodynamic_draws).
 struct Interval {
   double low = 0.0, high = 0.0;
 };
