@@ -202,6 +202,8 @@ TEST_F(FitOutputs, BadInputIsRefusedAndNothingIsWritten) {
   expect_refused({"fit", recording_, "--params", "ELS", "--mass-kg", "10"}, 2, "20 to 300 kg");
   expect_refused({"fit", recording_, "--params", "ELS", "--signals", "fA,fX"}, 2, "'fX'");
   expect_refused({"fit", "--params", "ELS"}, 2, "neither a recording nor --template");
+  // A model that cannot run anywhere (a huge wall viscosity makes its mass matrix singular): the minimiser gives up.
+  expect_refused({"fit", recording_, "--params", "ELS", "--set", "gamma2=1e6"}, 1, "mass matrix");
   expect_refused({"fit", (scratch_->path() / "absent.flac").string(), "--params", "ELS"}, 1, "absent.flac");
 }
 

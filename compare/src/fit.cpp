@@ -228,10 +228,14 @@ struct Problem {
         out.blocks.push_back(resample_periodic(dsp::bandpass_periodic(cycle, fs, target->band), samples));
       }
       return out;
-    } catch (const Error&) {
+    } catch (const Error& e) {
+      const std::lock_guard lock(failure_mutex);
+      if (first_failure.empty()) first_failure = e.what();
       return std::nullopt;
     }
   }
+  mutable std::mutex failure_mutex;
+  mutable std::string first_failure;  // why a model run failed, the first time one did
 };
 
 // Catmull-Rom interpolation of a periodic signal at fractional index x, and its derivative.
@@ -377,7 +381,7 @@ StartOutcome minimise(const Problem& pb, const std::vector<double>& full, const 
   } else {
     const auto run = pb.run(full);
     if (!run) {
-      out.failure = "the model does not run at the start";
+      out.failure = "the model does not run at the start: " + pb.first_failure;
       return out;
     }
     double shift = 0, amplitude = 1;
@@ -613,7 +617,7 @@ FitResult fit(const model::Circuit& circuit, const model::Parameters& parameters
     if (outcomes[s].ran && (best == outcomes.size() || outcomes[s].cost < outcomes[best].cost)) best = s;
   if (best == outcomes.size())
     fail_data("fit", "no start at which the minimiser could run (" + outcomes.front().failure + ")",
-              "model runs that succeed inside the bounds: narrower --bounds");
+              "a model that runs at the given values and inside the bounds");
 
   FitResult result;
   result.starts = starts.size();
