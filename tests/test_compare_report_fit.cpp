@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "bcg/build.hpp"
 #include "support.hpp"
 
 namespace fs = std::filesystem;
@@ -160,6 +161,8 @@ TEST_F(ReportFit, TheFitSectionIsThereWithFitAndNotWithout) {
 }
 
 TEST_F(ReportFit, TheParameterTableShowsWhatFitJsonHolds) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
   const auto page = html(fitted());
   const auto j = fit_json(fitted());
   const auto rows = table_rows(page, fit_section(page), 0);
@@ -208,6 +211,8 @@ TEST_F(ReportFit, TheParameterTableShowsWhatFitJsonHolds) {
 }
 
 TEST_F(ReportFit, ItIsTheFitThatBcgFitMakes) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
   const auto alone = made("alone", {"fit", recording(), "--params", "qL,ELS,ELD", "--starts", "4"});
   auto a = fit_json(fitted());
   auto b = fit_json(alone);
@@ -220,6 +225,8 @@ TEST_F(ReportFit, ItIsTheFitThatBcgFitMakes) {
 }
 
 TEST_F(ReportFit, TheHemodynamicsAreThoseOfBcgSimulate) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
   const auto page = html(fitted());
   const auto hemodynamics = rows_by_name(table_rows(page, fit_section(page), 2));
   // The starting model at the measured heart period.
@@ -247,6 +254,8 @@ TEST_F(ReportFit, TheHemodynamicsAreThoseOfBcgSimulate) {
 }
 
 TEST_F(ReportFit, ItsIntervalsHoldTheHeartTheRecordingWasMadeFrom) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
   const auto page = html(fitted());
   const auto parameters = rows_by_name(table_rows(page, fit_section(page), 0));
   const auto sidecar = json::parse(read_text(recording() + ".json"));
@@ -296,6 +305,8 @@ TEST_F(ReportFit, AFitByShapeSaysSo) {
 }
 
 TEST_F(ReportFit, StaysOneSelfContainedFile) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
   for (const auto& dir : {fitted(), cut_short(), by_shape()}) {
     const auto page = html(dir);
     EXPECT_EQ(page.find("<script"), std::string::npos) << dir;
