@@ -162,7 +162,7 @@ TEST_F(ReportFit, TheFitSectionIsThereWithFitAndNotWithout) {
 
 TEST_F(ReportFit, TheParameterTableShowsWhatFitJsonHolds) {
   if (bcg::built_with_address_sanitizer)
-    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer one report with a fit (TheFitSectionIsThere...) takes minutes";
   const auto page = html(fitted());
   const auto j = fit_json(fitted());
   const auto rows = table_rows(page, fit_section(page), 0);
@@ -212,7 +212,7 @@ TEST_F(ReportFit, TheParameterTableShowsWhatFitJsonHolds) {
 
 TEST_F(ReportFit, ItIsTheFitThatBcgFitMakes) {
   if (bcg::built_with_address_sanitizer)
-    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer one report with a fit (TheFitSectionIsThere...) takes minutes";
   const auto alone = made("alone", {"fit", recording(), "--params", "qL,ELS,ELD", "--starts", "4"});
   auto a = fit_json(fitted());
   auto b = fit_json(alone);
@@ -226,7 +226,7 @@ TEST_F(ReportFit, ItIsTheFitThatBcgFitMakes) {
 
 TEST_F(ReportFit, TheHemodynamicsAreThoseOfBcgSimulate) {
   if (bcg::built_with_address_sanitizer)
-    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer one report with a fit (TheFitSectionIsThere...) takes minutes";
   const auto page = html(fitted());
   const auto hemodynamics = rows_by_name(table_rows(page, fit_section(page), 2));
   // The starting model at the measured heart period.
@@ -255,7 +255,7 @@ TEST_F(ReportFit, TheHemodynamicsAreThoseOfBcgSimulate) {
 
 TEST_F(ReportFit, ItsIntervalsHoldTheHeartTheRecordingWasMadeFrom) {
   if (bcg::built_with_address_sanitizer)
-    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer one report with a fit (TheFitSectionIsThere...) takes minutes";
   const auto page = html(fitted());
   const auto parameters = rows_by_name(table_rows(page, fit_section(page), 0));
   const auto sidecar = json::parse(read_text(recording() + ".json"));
@@ -277,6 +277,8 @@ TEST_F(ReportFit, ItsIntervalsHoldTheHeartTheRecordingWasMadeFrom) {
 }
 
 TEST_F(ReportFit, AFitCutShortIsFlaggedAsNotConverged) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer one report with a fit (TheFitSectionIsThere...) takes minutes";
   ASSERT_FALSE(fit_json(cut_short())["converged"].get<bool>());
   const auto page = html(cut_short());
   const auto section = fit_section(page);
@@ -290,6 +292,8 @@ TEST_F(ReportFit, AFitCutShortIsFlaggedAsNotConverged) {
 }
 
 TEST_F(ReportFit, AFitByShapeSaysSo) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer one report with a fit (TheFitSectionIsThere...) takes minutes";
   const auto j = fit_json(by_shape());
   ASSERT_TRUE(j["shape_only"].get<bool>());
   const auto page = html(by_shape());
@@ -306,7 +310,7 @@ TEST_F(ReportFit, AFitByShapeSaysSo) {
 
 TEST_F(ReportFit, StaysOneSelfContainedFile) {
   if (bcg::built_with_address_sanitizer)
-    GTEST_SKIP() << "numbers checked in the Release build; a report with a fit takes minutes under AddressSanitizer";
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer one report with a fit (TheFitSectionIsThere...) takes minutes";
   for (const auto& dir : {fitted(), cut_short(), by_shape()}) {
     const auto page = html(dir);
     EXPECT_EQ(page.find("<script"), std::string::npos) << dir;
