@@ -202,6 +202,8 @@ TEST(Fit, ATemplateInUnknownUnitsIsFittedByShapeWithItsScale) {
 }
 
 TEST(Fit, ProfilesAreLowestAtTheOptimum) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "checked in the Release build; under AddressSanitizer the profiles run in the report's fit";
   const auto truth = model_cycle(changed({{"ELD", 1.3}}));
   const auto target = noisy_target(truth, 0.01 * rms(truth.fA), 9, true);
   const auto& circuit = model::default_circuit();

@@ -146,6 +146,8 @@ TEST_F(FitOutputs, FitJsonHasExactlyTheDocumentedForm) {
 }
 
 TEST_F(FitOutputs, TheFittedParametersRepeatWithBcgSimulate) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "checked in the Release build: each fit takes a minute or more under AddressSanitizer";
   ScratchDir dir;
   const auto sim = dir / "sim";
   const RunResult run = run_bcg({"simulate", "--parameters", (fit_ / "parameters.toml").string(), "--out", sim.string()});
@@ -160,6 +162,8 @@ TEST_F(FitOutputs, TheFittedParametersRepeatWithBcgSimulate) {
 }
 
 TEST_F(FitOutputs, ATemplateFolderGivesTheFitOfItsRecording) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "checked in the Release build: each fit takes a minute or more under AddressSanitizer";
   ScratchDir dir;
   const RunResult run = run_bcg({"fit", "--template", (fit_ / "template.csv").string(), "--mass-kg", "78", "--params",
                                  "ELS,ELD", "--starts", "3", "--out", (dir / "again").string()});
@@ -172,6 +176,8 @@ TEST_F(FitOutputs, ATemplateFolderGivesTheFitOfItsRecording) {
 }
 
 TEST_F(FitOutputs, TheCyclesFileHoldsMeasuredFittedAndInitialCycles) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "checked in the Release build: each fit takes a minute or more under AddressSanitizer";
   const std::string csv = read_text(fit_ / "fit_cycles.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t_s,fA_measured_dyne,fA_fitted_dyne,fA_initial_dyne,fV_measured_g_cm_s,fV_fitted_g_cm_s,fV_initial_g_cm_s,"
@@ -229,6 +235,8 @@ TEST(FitShortRecording, AFitCutShortSaysItDidNotConverge) {
 }
 
 TEST(FitSample, ThePvdfSampleIsFittedByShapeAndSaysSo) {
+  if (bcg::built_with_address_sanitizer)
+    GTEST_SKIP() << "checked in the Release build: each fit takes a minute or more under AddressSanitizer";
   ScratchDir dir;
   const RunResult run = run_bcg({"fit", std::string(BCG_SOURCE_DIR) + "/samples/dorsoventral-left-1.mat", "--acc", "bcg",
                                  "--ref", "ecg", "--ref-kind", "ecg", "--params", "qL,ELS,ELD", "--starts", "4", "--out",
