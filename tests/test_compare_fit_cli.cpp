@@ -83,28 +83,41 @@ TEST_P(FitCli, RecoversTheModelThatMadeTheRecording) {
 INSTANTIATE_TEST_SUITE_P(ChangedHearts, FitCli, ::testing::ValuesIn(kCases),
                          [](const auto& info) { return std::string(info.param.name); });
 
-// One recording and its fit, shared by the checks of the outputs.
+// One recording and its fit, shared by the checks of the outputs, each made
+// on first use (every test runs in a process of its own, so a test pays only
+// for what it reads).
 class FitOutputs : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    scratch_ = new ScratchDir();
-    recording_ = (scratch_->path() / "rec.flac").string();
-    fit_ = scratch_->path() / "fit";
-    ready_ = run_bcg({"synth", "--out", recording_, "--minutes", "2", "--seed", "31", "--set", "ELS=1.1"}).exit_code == 0 &&
-             run_bcg({"fit", recording_, "--params", "ELS,ELD", "--starts", "3", "--out", fit_.string()}).exit_code == 0;
+  static void TearDownTestSuite() {
+    delete scratch_;
+    scratch_ = nullptr;
   }
-  static void TearDownTestSuite() { delete scratch_; }
-  void SetUp() override { ASSERT_TRUE(ready_) << "synth or fit failed"; }
+  static const fs::path& root() {
+    if (!scratch_) scratch_ = new ScratchDir();
+    return scratch_->path();
+  }
+  static const std::string& recording() {
+    static const std::string path = [] {
+      const auto p = (root() / "rec.flac").string();
+      const auto run = run_bcg({"synth", "--out", p, "--minutes", "2", "--seed", "31", "--set", "ELS=1.1"});
+      EXPECT_EQ(run.exit_code, 0) << run.err;
+      return p;
+    }();
+    return path;
+  }
+  static const fs::path& fit_dir() {
+    static const fs::path dir = [] {
+      const auto d = root() / "fit";
+      const auto run = run_bcg({"fit", recording(), "--params", "ELS,ELD", "--starts", "3", "--out", d.string()});
+      EXPECT_EQ(run.exit_code, 0) << run.err;
+      return d;
+    }();
+    return dir;
+  }
 
   static ScratchDir* scratch_;
-  static std::string recording_;
-  static fs::path fit_;
-  static bool ready_;
 };
 ScratchDir* FitOutputs::scratch_ = nullptr;
-std::string FitOutputs::recording_;
-fs::path FitOutputs::fit_;
-bool FitOutputs::ready_ = false;
 
 std::set<std::string> keys(const json& j) {
   std::set<std::string> out;
@@ -113,7 +126,7 @@ std::set<std::string> keys(const json& j) {
 }
 
 TEST_F(FitOutputs, FitJsonHasExactlyTheDocumentedForm) {
-  const json fit = read_json(fit_ / "fit.json");
+  const json fit = read_json(fit_dir() / "fit.json");
   EXPECT_EQ(keys(fit), (std::set<std::string>{"parameters", "correlation", "hemodynamics", "hemodynamics_ci95", "quality",
                                               "evaluations", "starts", "converged", "method", "shape_only"}));
   EXPECT_EQ(keys(fit["parameters"]), (std::set<std::string>{"ELS", "ELD"}));
@@ -142,7 +155,7 @@ TEST_F(FitOutputs, FitJsonHasExactlyTheDocumentedForm) {
   EXPECT_GT(fit["evaluations"].get<int>(), 3 * 3);
   for (const char* file : {"fit_cycles.csv", "parameters.toml", "simulation.csv", "metrics.json", "config.toml",
                            "summary.json", "template.csv"})
-    EXPECT_TRUE(fs::exists(fit_ / file)) << file;
+    EXPECT_TRUE(fs::exists(fit_dir() / file)) << file;
 }
 
 TEST_F(FitOutputs, TheFittedParametersRepeatWithBcgSimulate) {
@@ -150,10 +163,10 @@ TEST_F(FitOutputs, TheFittedParametersRepeatWithBcgSimulate) {
     GTEST_SKIP() << "checked in the Release build: each fit takes a minute or more under AddressSanitizer";
   ScratchDir dir;
   const auto sim = dir / "sim";
-  const RunResult run = run_bcg({"simulate", "--parameters", (fit_ / "parameters.toml").string(), "--out", sim.string()});
+  const RunResult run = run_bcg({"simulate", "--parameters", (fit_dir() / "parameters.toml").string(), "--out", sim.string()});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  const json again = read_json(sim / "metrics.json"), written = read_json(fit_ / "metrics.json");
-  const json fit = read_json(fit_ / "fit.json");
+  const json again = read_json(sim / "metrics.json"), written = read_json(fit_dir() / "metrics.json");
+  const json fit = read_json(fit_dir() / "fit.json");
   for (const char* m : {"EDV", "ESV", "SV", "EF", "CO", "EDP"}) {
     EXPECT_NEAR(again["LV"][m].get<double>(), written["LV"][m].get<double>(), 1e-9 * std::abs(written["LV"][m].get<double>()));
     EXPECT_NEAR(again["LV"][m].get<double>(), fit["hemodynamics"]["LV"][m].get<double>(),
@@ -165,10 +178,10 @@ TEST_F(FitOutputs, ATemplateFolderGivesTheFitOfItsRecording) {
   if (bcg::built_with_address_sanitizer)
     GTEST_SKIP() << "checked in the Release build: each fit takes a minute or more under AddressSanitizer";
   ScratchDir dir;
-  const RunResult run = run_bcg({"fit", "--template", (fit_ / "template.csv").string(), "--mass-kg", "78", "--params",
+  const RunResult run = run_bcg({"fit", "--template", (fit_dir() / "template.csv").string(), "--mass-kg", "78", "--params",
                                  "ELS,ELD", "--starts", "3", "--out", (dir / "again").string()});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  const json a = read_json(fit_ / "fit.json"), b = read_json(dir / "again" / "fit.json");
+  const json a = read_json(fit_dir() / "fit.json"), b = read_json(dir / "again" / "fit.json");
   for (const char* p : {"ELS", "ELD"}) {
     const double v = a["parameters"][p]["value"].get<double>();
     EXPECT_NEAR(b["parameters"][p]["value"].get<double>(), v, 1e-6 * v) << p;
@@ -178,7 +191,7 @@ TEST_F(FitOutputs, ATemplateFolderGivesTheFitOfItsRecording) {
 TEST_F(FitOutputs, TheCyclesFileHoldsMeasuredFittedAndInitialCycles) {
   if (bcg::built_with_address_sanitizer)
     GTEST_SKIP() << "checked in the Release build: each fit takes a minute or more under AddressSanitizer";
-  const std::string csv = read_text(fit_ / "fit_cycles.csv");
+  const std::string csv = read_text(fit_dir() / "fit_cycles.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t_s,fA_measured_dyne,fA_fitted_dyne,fA_initial_dyne,fV_measured_g_cm_s,fV_fitted_g_cm_s,fV_initial_g_cm_s,"
             "fD_measured_g_cm,fD_fitted_g_cm,fD_initial_g_cm");
@@ -200,16 +213,16 @@ void expect_refused(std::vector<std::string> args, int code, const std::string& 
 }
 
 TEST_F(FitOutputs, BadInputIsRefusedAndNothingIsWritten) {
-  expect_refused({"fit", recording_, "--params", "qL,Xq"}, 2, "unknown parameter 'Xq'");
-  expect_refused({"fit", recording_, "--params", "ELS", "--bounds", "ELS=2:3"}, 2, "without the start");
-  expect_refused({"fit", recording_, "--params", "R7", "--bounds", "R7=-1:1"}, 2, "the circuit refuses");
-  expect_refused({"fit", recording_, "--params", "ELS", "--bounds", "ELD=0.01:0.1"}, 2, "a parameter named in --params");
-  expect_refused({"fit", recording_, "--params", "ELS", "--bounds", "ELS=1:two"}, 2, "'two'");
-  expect_refused({"fit", recording_, "--params", "ELS", "--mass-kg", "10"}, 2, "20 to 300 kg");
-  expect_refused({"fit", recording_, "--params", "ELS", "--signals", "fA,fX"}, 2, "'fX'");
+  expect_refused({"fit", recording(), "--params", "qL,Xq"}, 2, "unknown parameter 'Xq'");
+  expect_refused({"fit", recording(), "--params", "ELS", "--bounds", "ELS=2:3"}, 2, "without the start");
+  expect_refused({"fit", recording(), "--params", "R7", "--bounds", "R7=-1:1"}, 2, "the circuit refuses");
+  expect_refused({"fit", recording(), "--params", "ELS", "--bounds", "ELD=0.01:0.1"}, 2, "a parameter named in --params");
+  expect_refused({"fit", recording(), "--params", "ELS", "--bounds", "ELS=1:two"}, 2, "'two'");
+  expect_refused({"fit", recording(), "--params", "ELS", "--mass-kg", "10"}, 2, "20 to 300 kg");
+  expect_refused({"fit", recording(), "--params", "ELS", "--signals", "fA,fX"}, 2, "'fX'");
   expect_refused({"fit", "--params", "ELS"}, 2, "neither a recording nor --template");
   // A model that cannot run anywhere (a huge wall viscosity makes its mass matrix singular): the minimiser gives up.
-  expect_refused({"fit", recording_, "--params", "ELS", "--set", "gamma2=1e6"}, 1, "mass matrix");
+  expect_refused({"fit", recording(), "--params", "ELS", "--set", "gamma2=1e6"}, 1, "mass matrix");
   expect_refused({"fit", (scratch_->path() / "absent.flac").string(), "--params", "ELS"}, 1, "absent.flac");
 }
 
