@@ -223,7 +223,7 @@ TEST_F(FitOutputs, BadInputIsRefusedAndNothingIsWritten) {
   expect_refused({"fit", "--params", "ELS"}, 2, "neither a recording nor --template");
   // A model that cannot run anywhere (a huge wall viscosity makes its mass matrix singular): the minimiser gives up.
   expect_refused({"fit", recording(), "--params", "ELS", "--set", "gamma2=1e6"}, 1, "mass matrix");
-  expect_refused({"fit", (scratch_->path() / "absent.flac").string(), "--params", "ELS"}, 1, "absent.flac");
+  expect_refused({"fit", (root() / "absent.flac").string(), "--params", "ELS"}, 1, "absent.flac");
 }
 
 TEST(FitShortRecording, ATemplateOfTooFewBeatsIsRefused) {
