@@ -96,15 +96,15 @@ double median_of(std::span<const double> values) {
 }
 
 // Scale from the channel's unit to m/s^2 per volt-like unit, given mV/g.
-std::optional<double> volts_per_unit(const std::string& unit) {
+std::optional<double> volts_per_unit(std::string_view unit) {
   if (unit == "V") return 1.0;
   if (unit == "mV") return 1e-3;
   if (unit == "uV" || unit == "\xC2\xB5V") return 1e-6;
   return std::nullopt;
 }
 
-bool is_g(const std::string& unit) { return unit == "g" || unit == "G"; }
-bool is_m_s2(const std::string& unit) {
+bool is_g(std::string_view unit) { return unit == "g" || unit == "G"; }
+bool is_m_s2(std::string_view unit) {
   return unit == "m/s^2" || unit == "m/s2" || unit == "m/s\xC2\xB2" || unit == "m_s2";
 }
 
@@ -165,8 +165,8 @@ double fraction_set(std::span<const std::uint8_t> mask) {
 }
 
 // clipped_samples' marks, into `mask` (zeros, one per sample).
-void mark_clipped(const Channel& channel, std::span<std::uint8_t> mask) {
-  const auto& x = channel.samples;
+void mark_clipped(const ChannelView& channel, std::span<std::uint8_t> mask) {
+  const std::span<const double> x = channel.samples;
   if (x.empty()) return;
   if (channel.range_min && channel.range_max && *channel.range_max > *channel.range_min) {
     mark_range(x, *channel.range_min, *channel.range_max, mask);
@@ -198,13 +198,13 @@ void mark_clipped(const Channel& channel, std::span<std::uint8_t> mask) {
 
 std::vector<std::uint8_t> clipped_samples(const Channel& channel) {
   std::vector<std::uint8_t> mask(channel.samples.size(), 0);
-  mark_clipped(channel, mask);
+  mark_clipped(view_of(channel), mask);
   return mask;
 }
 
 double clipped_fraction(const Channel& channel) { return fraction_set(clipped_samples(channel)); }
 
-Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& config) {
+Acceleration to_acceleration(const ChannelView& channel, const CalibrationConfig& config) {
   if (!(config.sensitivity_mV_per_g > 0) || !std::isfinite(config.sensitivity_mV_per_g))
     fail_usage("calibration.sensitivity_mV_per_g", std::to_string(config.sensitivity_mV_per_g),
                "a positive number of mV per g");
@@ -213,7 +213,7 @@ Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& co
 
   Acceleration out;
   out.rate_hz = channel.rate_hz;
-  const auto& x = channel.samples;
+  const std::span<const double> x = channel.samples;
   out.clipped.assign(x.size(), 0);
   mark_clipped(channel, out.clipped);
   out.samples.resize(x.size());

@@ -411,33 +411,37 @@ std::vector<std::size_t> reference_peaks(std::span<const double> reference, doub
   return detail::reference_peaks_of(reference, fs_hz, config);
 }
 
-TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config) {
-  check_config(config);
-  const std::string source = recording.source.filename().string();
-  const auto& acc_channel = recording.channel(config.acc_channel);
-  const std::string acc_where = source + ": channel '" + acc_channel.name + "'";
+namespace {
+
+// The pipeline on the acceleration and the reference (found by
+// reference_lookup(), on the reference search's thread); `source` names them
+// in errors.
+template <class ReferenceLookup>
+TemplateResult run_channels(const acquisition::ChannelView& acc_channel, ReferenceLookup&& reference_lookup,
+                            const PipelineConfig& config, const std::string& source) {
+  const std::string prefix = source.empty() ? std::string() : source + ": ";
+  const std::string acc_where = prefix + "channel '" + std::string(acc_channel.name) + "'";
   const double fs = acc_channel.rate_hz;
   if (!(fs > 0)) fail_data(acc_where, format("a rate of %g Hz", fs), "a positive sample rate");
-
   // The reference peaks need nothing of the acceleration: they are found on a
   // second thread while the acceleration is calibrated and filtered. Errors
   // are reported in the order the steps had one after the other: the
   // acceleration's checks, then the reference's, then the acceleration's filter.
   auto find_peaks_of_reference = [&]() -> std::vector<std::size_t> {
     if (config.reference.kind == ReferenceKind::peaks) return reference_peaks({}, fs, config.reference);
-    const auto& ref_channel = recording.channel(config.reference_channel);
-    const std::string ref_where = source + ": channel '" + ref_channel.name + "'";
+    const acquisition::ChannelView ref_channel = reference_lookup();
+    const std::string ref_where = prefix + "channel '" + std::string(ref_channel.name) + "'";
     if (std::abs(ref_channel.rate_hz - fs) > 1e-9 * fs || ref_channel.samples.size() != acc_channel.samples.size())
       fail_data(ref_where, format("%g Hz", ref_channel.rate_hz) + ", " + std::to_string(ref_channel.samples.size()) +
                                " samples",
-                "the rate and length of '" + acc_channel.name + "' (" + format("%g Hz", fs) + ", " +
+                "the rate and length of '" + std::string(acc_channel.name) + "' (" + format("%g Hz", fs) + ", " +
                     std::to_string(acc_channel.samples.size()) + " samples)");
     // The channel itself unless it has gaps to fill: the detector band-passes
     // it into the one copy it needs.
     std::span<const double> reference = ref_channel.samples;
     LargeVector<double> filled;
     if (std::any_of(reference.begin(), reference.end(), [](double v) { return !std::isfinite(v); })) {
-      filled = ref_channel.samples;
+      filled.assign(ref_channel.samples.begin(), ref_channel.samples.end());
       std::vector<std::uint8_t> gaps;
       fill_gaps(filled, gaps, ref_where);
       reference = filled;
@@ -492,6 +496,23 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
   result.unit = acc.unit;
   result.calibrated = acc.calibrated;
   return result;
+}
+
+}  // namespace
+
+TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config) {
+  check_config(config);
+  const auto acc = acquisition::view_of(recording.channel(config.acc_channel));
+  // The reference channel is looked up on the search's thread, as it was
+  // when it was found there: its error comes after the acceleration's checks.
+  return run_channels(acc, [&] { return acquisition::view_of(recording.channel(config.reference_channel)); },
+                      config, recording.source.filename().string());
+}
+
+TemplateResult run(const acquisition::ChannelView& acc, const acquisition::ChannelView& reference,
+                   const PipelineConfig& config, std::string_view source) {
+  check_config(config);
+  return run_channels(acc, [&] { return reference; }, config, std::string(source));
 }
 
 }  // namespace bcg::dsp

@@ -51,6 +51,23 @@ struct Channel {
   std::size_t nan_count() const;
 };
 
+/// What calibration and the pipeline need of a channel, its samples held
+/// elsewhere (a Channel, or a caller's array): processed without a copy.
+struct ChannelView {
+  std::string_view name;
+  std::string_view unit;  ///< empty when unknown
+  double rate_hz = 0.0;
+  std::span<const double> samples;
+  std::optional<double> range_min, range_max;  ///< as Channel's
+
+  double duration_s() const { return rate_hz > 0 ? double(samples.size()) / rate_hz : 0.0; }
+};
+
+/// A view of `channel`, valid while it lives.
+inline ChannelView view_of(const Channel& channel) {
+  return {channel.name, channel.unit, channel.rate_hz, channel.samples, channel.range_min, channel.range_max};
+}
+
 /// A comment the operator typed during the recording.
 struct Comment {
   double time_s = 0.0;   ///< from the start of the recording
@@ -133,7 +150,10 @@ struct Acceleration {
 
 /// Volts (or mV) to m/s^2 with the sensitivity, g to m/s^2, m/s^2 as it is;
 /// any other unit is kept and `calibrated` is false.
-Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& config = {});
+Acceleration to_acceleration(const ChannelView& channel, const CalibrationConfig& config = {});
+inline Acceleration to_acceleration(const Channel& channel, const CalibrationConfig& config = {}) {
+  return to_acceleration(view_of(channel), config);
+}
 
 /// 1 where a sample sits at the channel's stated range; without one, where it
 /// is in a flat run (at least 5 ms and 3 samples) at the channel's extreme

@@ -31,6 +31,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "bcg/acquisition.hpp"
@@ -150,6 +151,13 @@ struct TemplateResult {
 
 /// The whole pipeline on a recording; channels and choices from `config`.
 TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config);
+
+/// The same on two channels whose samples are held elsewhere (a caller's
+/// arrays), read in place: `reference` is unused for kind peaks, and
+/// config.acc_channel and config.reference_channel are not looked at.
+/// `source` names the channels in errors, as a recording's file name does.
+TemplateResult run(const acquisition::ChannelView& acc, const acquisition::ChannelView& reference,
+                   const PipelineConfig& config, std::string_view source = {});
 
 /// Steps 3-8 (and epochs) on an already band-passed signal, its samples' marks
 /// (sample_clipped, sample_missing; empty: none) and the reference peaks
