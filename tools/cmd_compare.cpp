@@ -1,15 +1,9 @@
 // bcg compare: a template.csv of `bcg process` against the simulator.
-#include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 
-#include <nlohmann/json.hpp>
-
-#include "bcg/compare/sources.hpp"
 #include "commands.hpp"
 #include "comparison.hpp"
-#include "dsp_config.hpp"
 #include "output_dir.hpp"
 
 namespace bcg::tools {
@@ -23,32 +17,10 @@ struct CompareArgs {
   bool force = false;
 };
 
-// The median beat length from the summary.json beside the template, if any.
-std::optional<double> median_beat_beside(const std::filesystem::path& template_csv) {
-  const auto summary = template_csv.parent_path() / "summary.json";
-  std::ifstream in(summary);
-  if (!in) return std::nullopt;
-  const auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded() || !j.contains("median_beat_s") || !j["median_beat_s"].is_number())
-    fail_data(summary.string(), "no number median_beat_s", "a summary.json written by bcg process");
-  return j["median_beat_s"].get<double>();
-}
-
 void run_compare(const CompareArgs& args) {
   prepare_threads_for_reading();
   const std::filesystem::path template_csv(args.template_csv);
-  // The band-pass the measurement went through: the config.toml beside the
-  // template when there is one (bcg process writes it), else the defaults.
-  dsp::PipelineConfig pipeline;
-  const auto config = template_csv.parent_path() / "config.toml";
-  if (std::filesystem::exists(config)) DspSettings{}.load_file(config, pipeline);
-  const auto measured = compare::read_template_csv(template_csv, args.mass_kg);
-  if (std::filesystem::exists(config)) {
-    const auto rows = std::size_t(std::lround(pipeline.resample.cycle_s * pipeline.resample.output_rate_hz));
-    if (measured.fA_dyne.size() != rows)
-      fail_data(template_csv.string(), std::to_string(measured.fA_dyne.size()) + " rows",
-                std::to_string(rows) + " (cycle_s x output_rate_hz of " + config.string() + ")");
-  }
+  const auto [measured, pipeline] = measured_side(template_csv, args.mass_kg);
   const double cycle_s = double(measured.fA_dyne.size()) * measured.dt_s;
   const auto side = simulated_side(args.simulated, pipeline.bandpass, cycle_s,
                                    args.simulated.fit_heart_rate ? median_beat_beside(template_csv) : std::nullopt);

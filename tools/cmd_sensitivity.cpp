@@ -26,107 +26,12 @@ namespace bcg::tools {
 namespace {
 namespace fs = std::filesystem;
 
-struct SensitivityArgs {
-  ModelOptions model;
-  std::string method;
-  std::string params;
-  double range_pct = 20.0;
-  std::vector<std::string> bounds;
-  std::optional<std::size_t> samples, trajectories;
-  std::optional<int> levels;
-  std::uint64_t seed = 1;
-  std::size_t bootstrap = 100;
-  double confidence = 0.95;
-  int cycles = 8;
-  bool steady = false;
+struct SensitivityArgs : StudyRequest {
   int threads = 0;
   bool mpi = false;
   std::string out, resume;
   bool force = false;
 };
-
-double parse_number(const std::string& text, const std::string& where, const std::string& expected) {
-  double v = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v))
-    fail_usage(where, "'" + text + "'", expected);
-  return v;
-}
-
-std::vector<std::string> split_names(const std::string& list) {
-  std::vector<std::string> names;
-  std::size_t begin = 0;
-  while (begin <= list.size()) {
-    std::size_t comma = list.find(',', begin);
-    if (comma == std::string::npos) comma = list.size();
-    std::string name = list.substr(begin, comma - begin);
-    name.erase(0, name.find_first_not_of(" \t"));
-    name.erase(name.find_last_not_of(" \t") + 1);
-    if (name.empty()) fail_usage("--params " + list, "an empty name", "NAME,NAME,... such as qL,ELD,ELS");
-    names.push_back(name);
-    begin = comma + 1;
-  }
-  return names;
-}
-
-// The study the command line describes; check_study() refuses what cannot run.
-Study study_from_args(const SensitivityArgs& a) {
-  Study s;
-  if (a.method.empty()) fail_usage("bcg sensitivity", "no --method", "--method morris or --method sobol (or --resume DIR)");
-  s.method = a.method == "morris" ? Method::morris : Method::sobol;
-  if (s.method == Method::morris) {
-    if (a.samples) fail_usage("--samples", "--samples with --method morris", "--trajectories R (and --levels P) for Morris");
-    s.trajectories = a.trajectories.value_or(10);
-    s.levels = a.levels.value_or(4);
-  } else {
-    if (a.trajectories || a.levels)
-      fail_usage("--trajectories/--levels", "a Morris option with --method sobol", "--samples N for Sobol");
-    s.samples = a.samples.value_or(256);
-    s.skip = 16;  // as SALib: the first points of the sequence are skipped, a power of two >= N
-    while (s.skip < s.samples) s.skip *= 2;
-  }
-  s.seed = a.seed;
-  s.bootstrap = a.bootstrap;
-  s.confidence = a.confidence;
-  s.simulation.cycles = a.cycles;
-  s.simulation.steady = a.steady;
-  s.circuit = a.model.circuit();
-  s.custom_circuit = !a.model.circuit_file.empty();
-  s.base = a.model.parameters(s.circuit);
-
-  if (!(a.range_pct > 0)) fail_usage("--range-pct", std::to_string(a.range_pct), "a percentage > 0, such as 20");
-  if (!a.params.empty()) s.names = split_names(a.params);
-  for (const auto& name : s.names) {
-    const model::Parameter* p = s.base.find(name);
-    if (!p) fail_usage("--params", "parameter '" + name + "' unknown to circuit " + s.circuit.name,
-                       "a parameter of `bcg parameters`");
-    const double a1 = p->value * (1 - a.range_pct / 100), a2 = p->value * (1 + a.range_pct / 100);
-    s.bounds.push_back({std::min(a1, a2), std::max(a1, a2)});
-  }
-  for (const auto& spec : a.bounds) {
-    const std::string where = "--bounds " + spec;
-    const char* layout = "NAME=LO:HI, such as qL=5:7.5";
-    const auto equals = spec.find('='), colon = spec.find(':', equals == std::string::npos ? 0 : equals);
-    if (equals == std::string::npos || colon == std::string::npos || equals == 0) fail_usage(where, "'" + spec + "'", layout);
-    const std::string name = spec.substr(0, equals);
-    const model::Bounds b{parse_number(spec.substr(equals + 1, colon - equals - 1), where, layout),
-                          parse_number(spec.substr(colon + 1), where, layout)};
-    if (!s.base.find(name))
-      fail_usage(where, "parameter '" + name + "' unknown to circuit " + s.circuit.name, "a parameter of `bcg parameters`");
-    const auto at = std::find(s.names.begin(), s.names.end(), name);
-    if (at != s.names.end()) {
-      s.bounds[static_cast<std::size_t>(at - s.names.begin())] = b;
-    } else {
-      s.names.push_back(name);
-      s.bounds.push_back(b);
-    }
-  }
-  check_study(s, ErrorKind::usage, "bcg sensitivity");
-  if (s.method == Method::sobol && (s.samples & (s.samples - 1)) != 0)
-    std::fprintf(stderr, "bcg: warning: --samples %zu is not a power of two; Sobol points are balanced at powers of two\n",
-                 s.samples);
-  return s;
-}
 
 compare::SensitivityReport report_of(const Study& study, const std::vector<FeatureIndices>& indices,
                                      const std::vector<RunResult>& runs, const std::string& toml) {
@@ -174,7 +79,7 @@ void run_sensitivity(const SensitivityArgs& args) {
         study = read_study(dir);
         finished = read_finished_runs(dir / "runs.csv", study, study_design(study));
       } else {
-        const Study asked = study_from_args(args);
+        const Study asked = study_from_request(args);
         // Run what study.toml says, read back, so that a resumed study runs the very same numbers.
         study = parse_study(study_toml(asked), "study.toml", asked.circuit.source_text);
         dir = args.out;

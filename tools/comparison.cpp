@@ -2,9 +2,13 @@
 
 #include <charconv>
 #include <cmath>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "bcg/compare/sources.hpp"
 #include "bcg/error.hpp"
+#include "dsp_config.hpp"
 
 namespace bcg::tools {
 
@@ -51,13 +55,63 @@ SimulatedSide simulated_side(const SimulatedSideOptions& options, const dsp::Ban
     }
     model::SimulationConfig config;
     config.keep_only_last_cycle = true;  // the comparison and the report show the last cycle
-    side.simulation = model::simulate(side.circuit, parameters, config);
-    side.cycle = compare::simulated_cycle(*side.simulation, band);
-    side.period_s = side.circuit.period.evaluate(parameters);
+    auto simulation = model::simulate(side.circuit, parameters, config);
+    return simulated_side_of(std::move(side.circuit), parameters, std::move(simulation), band, template_cycle_s);
   }
   // The measured beats were each resampled to template_cycle_s: so is the model's.
   side.cycle.dt_s *= template_cycle_s / side.period_s;
   return side;
+}
+
+SimulatedSide simulated_side_of(model::Circuit circuit, const model::Parameters& parameters,
+                                model::Simulation simulation, const dsp::BandpassConfig& band,
+                                double template_cycle_s) {
+  SimulatedSide side{std::move(circuit), std::move(simulation), {}, 0.0};
+  side.cycle = compare::simulated_cycle(*side.simulation, band);
+  side.period_s = side.circuit.period.evaluate(parameters);
+  // The measured beats were each resampled to template_cycle_s: so is the model's.
+  side.cycle.dt_s *= template_cycle_s / side.period_s;
+  return side;
+}
+
+MeasuredSide measured_side(const std::filesystem::path& template_csv, double mass_kg) {
+  // The band-pass the measurement went through: the config.toml beside the
+  // template when there is one (bcg process writes it), else the defaults.
+  MeasuredSide side;
+  const auto config = template_csv.parent_path() / "config.toml";
+  if (std::filesystem::exists(config)) DspSettings{}.load_file(config, side.pipeline);
+  side.cycle = compare::read_template_csv(template_csv, mass_kg);
+  if (std::filesystem::exists(config)) {
+    const auto rows = std::size_t(std::lround(side.pipeline.resample.cycle_s * side.pipeline.resample.output_rate_hz));
+    if (side.cycle.fA_dyne.size() != rows)
+      fail_data(template_csv.string(), std::to_string(side.cycle.fA_dyne.size()) + " rows",
+                std::to_string(rows) + " (cycle_s x output_rate_hz of " + config.string() + ")");
+  }
+  return side;
+}
+
+std::optional<double> median_beat_beside(const std::filesystem::path& template_csv) {
+  const auto summary = template_csv.parent_path() / "summary.json";
+  std::ifstream in(summary);
+  if (!in) return std::nullopt;
+  const auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.contains("median_beat_s") || !j["median_beat_s"].is_number())
+    fail_data(summary.string(), "no number median_beat_s", "a summary.json written by bcg process");
+  return j["median_beat_s"].get<double>();
+}
+
+std::vector<NamedColumn> comparison_columns(const compare::Comparison& c) {
+  const auto& m = c.measured_aligned;
+  const auto& s = c.simulated;
+  std::vector<double> time(m.fA_dyne.size());
+  for (std::size_t i = 0; i < time.size(); ++i) time[i] = double(i) * m.dt_s;
+  return {{"t_s", std::move(time)},
+          {"fA_measured_dyne", m.fA_dyne},
+          {"fA_simulated_dyne", s.fA_dyne},
+          {"fV_measured_g_cm_s", m.fV_g_cm_s},
+          {"fV_simulated_g_cm_s", s.fV_g_cm_s},
+          {"fD_measured_g_cm", m.fD_g_cm},
+          {"fD_simulated_g_cm", s.fD_g_cm}};
 }
 
 namespace {
@@ -69,16 +123,14 @@ void append(std::string& out, double v) {
 
 void write_comparison(const std::filesystem::path& dir, const compare::Comparison& c) {
   write_text_file(dir / "comparison.json", compare::comparison_json(c));
-  std::string csv =
-      "t_s,fA_measured_dyne,fA_simulated_dyne,fV_measured_g_cm_s,fV_simulated_g_cm_s,fD_measured_g_cm,"
-      "fD_simulated_g_cm\n";
-  const auto& m = c.measured_aligned;
-  const auto& s = c.simulated;
-  for (std::size_t i = 0; i < m.fA_dyne.size(); ++i) {
-    append(csv, double(i) * m.dt_s);
-    for (double v : {m.fA_dyne[i], s.fA_dyne[i], m.fV_g_cm_s[i], s.fV_g_cm_s[i], m.fD_g_cm[i], s.fD_g_cm[i]}) {
-      csv += ',';
-      append(csv, v);
+  const auto columns = comparison_columns(c);
+  std::string csv;
+  for (const auto& column : columns) csv += (csv.empty() ? "" : ",") + column.name;
+  csv += '\n';
+  for (std::size_t i = 0; i < columns.front().values.size(); ++i) {
+    for (std::size_t k = 0; k < columns.size(); ++k) {
+      if (k) csv += ',';
+      append(csv, columns[k].values[i]);
     }
     csv += '\n';
   }

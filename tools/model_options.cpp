@@ -94,35 +94,47 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
   if (!out) fail_data(path.string(), "a file that cannot be written", "a writable output folder");
 }
 
-void write_simulation_csv(const std::filesystem::path& path, const model::Simulation& sim) {
+std::vector<NamedColumn> simulation_columns(const model::Simulation& sim) {
   const auto range = sim.last_cycle();
-  const auto filtered = filtered_last_cycle_fA(sim);
-  std::string out = "time_s";
-  for (const auto& n : sim.node_names) out += ",V_" + n + "_ml";
-  for (const auto& b : sim.branch_names) out += ",Q_" + b + "_ml_s";
-  for (const auto& n : sim.node_names) out += ",P_" + n + "_mmHg";
-  out += ",fD_g_cm,fV_g_cm_s,fA_dyne,fV_exact_g_cm_s,fA_exact_dyne,fA_filtered_dyne\n";
+  auto last_cycle = [&](const std::vector<double>& series) {
+    const auto first = series.begin() + static_cast<std::ptrdiff_t>(range.first);
+    return std::vector<double>(first, first + static_cast<std::ptrdiff_t>(range.count));
+  };
+  std::vector<NamedColumn> columns;
+  std::vector<double> time(range.count);
+  for (std::size_t r = 0; r < range.count; ++r) time[r] = static_cast<double>(r) * sim.dt;
+  columns.push_back({"time_s", std::move(time)});
+  for (std::size_t n = 0; n < sim.node_names.size(); ++n)
+    columns.push_back({"V_" + sim.node_names[n] + "_ml", last_cycle(sim.volume_ml[n])});
+  for (std::size_t b = 0; b < sim.branch_names.size(); ++b)
+    columns.push_back({"Q_" + sim.branch_names[b] + "_ml_s", last_cycle(sim.flow_ml_s[b])});
+  for (std::size_t n = 0; n < sim.node_names.size(); ++n)
+    columns.push_back({"P_" + sim.node_names[n] + "_mmHg", last_cycle(sim.pressure_mmHg[n])});
+  columns.push_back({"fD_g_cm", last_cycle(sim.fD_g_cm)});
+  columns.push_back({"fV_g_cm_s", last_cycle(sim.fV_g_cm_s)});
+  columns.push_back({"fA_dyne", last_cycle(sim.fA_dyne)});
+  columns.push_back({"fV_exact_g_cm_s", last_cycle(sim.fV_exact_g_cm_s)});
+  columns.push_back({"fA_exact_dyne", last_cycle(sim.fA_exact_dyne)});
+  columns.push_back({"fA_filtered_dyne", filtered_last_cycle_fA(sim)});
+  return columns;
+}
+
+void write_simulation_csv(const std::filesystem::path& path, const model::Simulation& sim) {
+  const auto columns = simulation_columns(sim);
+  std::string out;
+  for (const auto& c : columns) out += (out.empty() ? "" : ",") + c.name;
+  out += '\n';
   // Written 64 KiB at a time: a fresh process faults in every page of a
   // buffer as large as the file (0.75 MB), and page faults are slow here.
   std::ofstream file(path, std::ios::binary);
   constexpr std::size_t block = std::size_t(1) << 16;
-  out.reserve(block + 32 * (2 * sim.node_names.size() + sim.branch_names.size() + 7));
-  for (std::size_t r = 0; r < range.count; ++r) {
-    const std::size_t i = range.first + r;
-    append_number(out, static_cast<double>(r) * sim.dt);
-    auto column = [&](double v) {
-      out += ',';
-      append_number(out, v);
-    };
-    for (const auto& v : sim.volume_ml) column(v[i]);
-    for (const auto& q : sim.flow_ml_s) column(q[i]);
-    for (const auto& p : sim.pressure_mmHg) column(p[i]);
-    column(sim.fD_g_cm[i]);
-    column(sim.fV_g_cm_s[i]);
-    column(sim.fA_dyne[i]);
-    column(sim.fV_exact_g_cm_s[i]);
-    column(sim.fA_exact_dyne[i]);
-    column(filtered[r]);
+  out.reserve(block + 32 * columns.size());
+  const std::size_t rows = columns.front().values.size();
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (c) out += ',';
+      append_number(out, columns[c].values[r]);
+    }
     out += '\n';
     if (out.size() >= block) {
       file.write(out.data(), std::streamsize(out.size()));

@@ -34,8 +34,20 @@ struct ModelOptions {
 /// metrics.json: {"LV": {...}, "RV": {...}, "aorta": {...}, "cycles": N, "volume_drift": x}.
 nlohmann::ordered_json metrics_json(const model::Metrics& metrics);
 
-/// The last (periodic) cycle as CSV, time from the cycle's start; the
-/// band-limited f_A is the measurement's 0.7-15 Hz band-pass applied circularly.
+/// One column of a table the commands write (simulation.csv,
+/// comparison_cycles.csv): its header and its values.
+struct NamedColumn {
+  std::string name;
+  std::vector<double> values;
+};
+
+/// simulation.csv's columns: time_s from the last cycle's start, every volume
+/// V_*_ml, flow Q_*_ml_s and pressure P_*_mmHg, the BCG (fD_g_cm, fV_g_cm_s,
+/// fA_dyne, fV_exact_g_cm_s, fA_exact_dyne) and fA_filtered_dyne, the
+/// measurement's 0.7-15 Hz band-pass applied circularly.
+std::vector<NamedColumn> simulation_columns(const model::Simulation& sim);
+
+/// The last (periodic) cycle as CSV: simulation_columns() at full precision.
 void write_simulation_csv(const std::filesystem::path& path, const model::Simulation& sim);
 
 /// Every parameter with its value, unit and meaning (readable by --parameters).

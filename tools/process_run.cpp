@@ -32,7 +32,9 @@ void close_or_fail(std::ofstream& out, const std::filesystem::path& path, const 
 
 void write_template(const std::filesystem::path& path, const dsp::Template& t, bool calibrated) {
   auto out = open_for_writing(path);
-  out << (calibrated ? "t_s,acc_m_s2,acc_sd_m_s2,vel_m_s,disp_m\n" : "t_s,acc_raw,acc_sd_raw,vel_raw_s,disp_raw_s2\n");
+  const auto columns = template_columns(calibrated);
+  for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c];
+  out << '\n';
   for (std::size_t i = 0; i < t.acc.size(); ++i)
     out << full(double(i) * t.dt_s) << ',' << full(t.acc[i]) << ',' << full(t.acc_sd[i]) << ',' << full(t.vel[i]) << ','
         << full(t.disp[i]) << '\n';
@@ -41,7 +43,8 @@ void write_template(const std::filesystem::path& path, const dsp::Template& t, b
 
 void write_beats(const std::filesystem::path& path, const std::vector<dsp::Beat>& beats) {
   auto out = open_for_writing(path);
-  out << "index,start_s,end_s,length_s,status,correlation,lag_s\n";
+  for (std::size_t c = 0; c < beats_columns.size(); ++c) out << (c ? "," : "") << beats_columns[c];
+  out << '\n';
   for (const auto& b : beats)
     out << b.index << ',' << full(b.start_s) << ',' << full(b.end_s) << ',' << full(b.length_s) << ','
         << dsp::to_string(b.status) << ',' << full(b.correlation) << ',' << full(b.lag_s) << '\n';
@@ -50,7 +53,22 @@ void write_beats(const std::filesystem::path& path, const std::vector<dsp::Beat>
 
 nlohmann::ordered_json number_or_null(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; }
 
+nlohmann::ordered_json text_or_null(const std::string& text) {
+  return text.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(text);
+}
+
 }  // namespace
+
+std::array<const char*, 5> template_columns(bool calibrated) {
+  if (calibrated) return {"t_s", "acc_m_s2", "acc_sd_m_s2", "vel_m_s", "disp_m"};
+  return {"t_s", "acc_raw", "acc_sd_raw", "vel_raw_s", "disp_raw_s2"};
+}
+
+std::string epoch_file_name(std::size_t epoch) {
+  char name[48];
+  std::snprintf(name, sizeof name, "template_%03zu.csv", epoch);
+  return name;
+}
 
 void PipelineOptions::add_to(CLI::App& cmd, bool with_set) {
   cmd.add_option("--config", config_file, "TOML file with a [dsp] table (keys as --set)");
@@ -77,22 +95,24 @@ dsp::PipelineConfig PipelineOptions::pipeline_config(DspSettings& settings) cons
   return config;
 }
 
-void write_process_outputs(const std::filesystem::path& dir, const std::filesystem::path& input,
-                           const acquisition::Recording& recording, const dsp::TemplateResult& result,
+ProcessInput process_input(const std::filesystem::path& file, const acquisition::Recording& recording,
                            const dsp::PipelineConfig& config, const DspSettings& settings) {
-  write_template(dir / "template.csv", result.overall, result.calibrated);
-  write_beats(dir / "beats.csv", result.beats);
+  return {file.string(), recording.sha256, recording.format, recording.channel(config.acc_channel).name,
+          config.reference.kind == dsp::ReferenceKind::peaks ? settings.peaks_file
+                                                             : recording.channel(config.reference_channel).name};
+}
+
+nlohmann::ordered_json process_summary(const ProcessInput& input, const dsp::TemplateResult& result,
+                                       const dsp::PipelineConfig& config, const DspSettings& settings) {
   nlohmann::ordered_json summary;
   summary["program"] = {{"name", "bcg"}, {"version", BCG_VERSION}};
-  summary["input"] = {{"file", input.string()}, {"sha256", recording.sha256}, {"format", recording.format},
-                      {"duration_s", result.duration_s}, {"rate_hz", result.fs_hz}};
-  summary["acc_channel"] = recording.channel(config.acc_channel).name;
+  summary["input"] = {{"file", text_or_null(input.file)}, {"sha256", text_or_null(input.sha256)},
+                      {"format", input.format}, {"duration_s", result.duration_s}, {"rate_hz", result.fs_hz}};
+  summary["acc_channel"] = input.acc_channel;
   summary["unit"] = result.unit;
   summary["calibrated"] = result.calibrated;
   summary["reference"] = {{"kind", to_string(config.reference.kind)},
-                          {"source", config.reference.kind == dsp::ReferenceKind::peaks
-                                         ? settings.peaks_file
-                                         : recording.channel(config.reference_channel).name},
+                          {"source", input.reference},
                           {"peaks", result.reference_peaks}};
   std::size_t kept = 0;
   nlohmann::ordered_json dropped;
@@ -108,32 +128,39 @@ void write_process_outputs(const std::filesystem::path& dir, const std::filesyst
   summary["template"] = {{"samples", result.overall.acc.size()}, {"dt_s", result.overall.dt_s},
                          {"waveforms", result.overall.count}, {"median_beat_samples", result.overall.median_length}};
   if (!result.epochs.empty()) {
-    std::filesystem::create_directory(dir / "epochs");
     auto epochs = nlohmann::ordered_json::array();
     for (std::size_t e = 0; e < result.epochs.size(); ++e) {
       const auto& epoch = result.epochs[e];
       nlohmann::ordered_json entry = {{"start_s", epoch.start_s}, {"end_s", epoch.end_s}, {"beats", epoch.beats},
                                       {"kept", epoch.kept}};
-      if (epoch.result) {
-        char name[48];
-        std::snprintf(name, sizeof name, "template_%03zu.csv", e);
-        write_template(dir / "epochs" / name, *epoch.result, result.calibrated);
-        entry["file"] = std::string("epochs/") + name;
-      } else {
-        entry["note"] = epoch.note;
-      }
+      if (epoch.result) entry["file"] = "epochs/" + epoch_file_name(e);
+      else entry["note"] = epoch.note;
       epochs.push_back(entry);
     }
     summary["epochs"] = epochs;
   }
-  const std::string config_text = settings.to_toml(config);
-  summary["config"] = config_text;
+  summary["config"] = settings.to_toml(config);
+  return summary;
+}
+
+void write_process_outputs(const std::filesystem::path& dir, const std::filesystem::path& input,
+                           const acquisition::Recording& recording, const dsp::TemplateResult& result,
+                           const dsp::PipelineConfig& config, const DspSettings& settings) {
+  write_template(dir / "template.csv", result.overall, result.calibrated);
+  write_beats(dir / "beats.csv", result.beats);
+  if (!result.epochs.empty()) {
+    std::filesystem::create_directory(dir / "epochs");
+    for (std::size_t e = 0; e < result.epochs.size(); ++e)
+      if (result.epochs[e].result)
+        write_template(dir / "epochs" / epoch_file_name(e), *result.epochs[e].result, result.calibrated);
+  }
+  const auto summary = process_summary(process_input(input, recording, config, settings), result, config, settings);
   {
     auto json = open_for_writing(dir / "summary.json");
     json << summary.dump(2) << '\n';
     close_or_fail(json, dir / "summary.json", "the summary");
     auto toml = open_for_writing(dir / "config.toml");
-    toml << config_text;
+    toml << summary["config"].get<std::string>();
     close_or_fail(toml, dir / "config.toml", "the config");
   }
 }

@@ -3,12 +3,14 @@
 // recording leaves: template.csv, beats.csv, summary.json, config.toml, epochs/.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "bcg/dsp.hpp"
 #include "commands.hpp"
@@ -33,5 +35,34 @@ struct PipelineOptions {
 void write_process_outputs(const std::filesystem::path& dir, const std::filesystem::path& input,
                            const acquisition::Recording& recording, const dsp::TemplateResult& result,
                            const dsp::PipelineConfig& config, const DspSettings& settings);
+
+/// What summary.json says of the input besides the result.
+struct ProcessInput {
+  std::string file;         ///< as given; empty for samples that came from no file (null)
+  std::string sha256;       ///< of the file's bytes; empty when not computed (null)
+  std::string format;
+  std::string acc_channel;  ///< the channel's own name
+  std::string reference;    ///< the reference channel's own name, or the file of peak times
+};
+
+/// The input of a run of `config` on `recording`, read from `file`.
+ProcessInput process_input(const std::filesystem::path& file, const acquisition::Recording& recording,
+                           const dsp::PipelineConfig& config, const DspSettings& settings);
+
+/// summary.json: counts per fate, median beat, heart rate, the config, the
+/// input and the program. Epochs name the files write_process_outputs gives them.
+nlohmann::ordered_json process_summary(const ProcessInput& input, const dsp::TemplateResult& result,
+                                       const dsp::PipelineConfig& config, const DspSettings& settings);
+
+/// template.csv's columns: t_s, then the mean, SD, velocity and displacement,
+/// named with their unit (m/s^2, or `raw` for a channel of unknown unit).
+std::array<const char*, 5> template_columns(bool calibrated);
+
+/// beats.csv's columns: index,start_s,end_s,length_s,status,correlation,lag_s.
+inline constexpr std::array<const char*, 7> beats_columns = {"index",  "start_s",     "end_s", "length_s",
+                                                             "status", "correlation", "lag_s"};
+
+/// An epoch's file name under epochs/ (template_000.csv, ...).
+std::string epoch_file_name(std::size_t epoch);
 
 }  // namespace bcg::tools

@@ -14,6 +14,7 @@
 #include "bcg/compare/sources.hpp"
 #include "bcg/error.hpp"
 #include "interrupt.hpp"
+#include "model_options.hpp"
 
 namespace bcg::tools {
 namespace fs = std::filesystem;
@@ -496,6 +497,92 @@ nlohmann::ordered_json indices_json(const Study& study, const std::vector<Featur
   }
   j["failures"] = failures;
   return j;
+}
+
+namespace {
+
+double parse_number(const std::string& text, const std::string& where, const std::string& expected) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v))
+    fail_usage(where, "'" + text + "'", expected);
+  return v;
+}
+
+std::vector<std::string> split_names(const std::string& list) {
+  std::vector<std::string> names;
+  std::size_t begin = 0;
+  while (begin <= list.size()) {
+    std::size_t comma = list.find(',', begin);
+    if (comma == std::string::npos) comma = list.size();
+    std::string name = list.substr(begin, comma - begin);
+    name.erase(0, name.find_first_not_of(" \t"));
+    name.erase(name.find_last_not_of(" \t") + 1);
+    if (name.empty()) fail_usage("--params " + list, "an empty name", "NAME,NAME,... such as qL,ELD,ELS");
+    names.push_back(name);
+    begin = comma + 1;
+  }
+  return names;
+}
+
+}  // namespace
+
+Study study_from_request(const StudyRequest& a) {
+  Study s;
+  if (a.method.empty()) fail_usage("bcg sensitivity", "no --method", "--method morris or --method sobol (or --resume DIR)");
+  s.method = a.method == "morris" ? Method::morris : Method::sobol;
+  if (s.method == Method::morris) {
+    if (a.samples) fail_usage("--samples", "--samples with --method morris", "--trajectories R (and --levels P) for Morris");
+    s.trajectories = a.trajectories.value_or(10);
+    s.levels = a.levels.value_or(4);
+  } else {
+    if (a.trajectories || a.levels)
+      fail_usage("--trajectories/--levels", "a Morris option with --method sobol", "--samples N for Sobol");
+    s.samples = a.samples.value_or(256);
+    s.skip = 16;  // as SALib: the first points of the sequence are skipped, a power of two >= N
+    while (s.skip < s.samples) s.skip *= 2;
+  }
+  s.seed = a.seed;
+  s.bootstrap = a.bootstrap;
+  s.confidence = a.confidence;
+  s.simulation.cycles = a.cycles;
+  s.simulation.steady = a.steady;
+  s.circuit = a.model.circuit();
+  s.custom_circuit = !a.model.circuit_file.empty();
+  s.base = a.model.parameters(s.circuit);
+
+  if (!(a.range_pct > 0)) fail_usage("--range-pct", std::to_string(a.range_pct), "a percentage > 0, such as 20");
+  if (!a.params.empty()) s.names = split_names(a.params);
+  for (const auto& name : s.names) {
+    const model::Parameter* p = s.base.find(name);
+    if (!p) fail_usage("--params", "parameter '" + name + "' unknown to circuit " + s.circuit.name,
+                       "a parameter of `bcg parameters`");
+    const double a1 = p->value * (1 - a.range_pct / 100), a2 = p->value * (1 + a.range_pct / 100);
+    s.bounds.push_back({std::min(a1, a2), std::max(a1, a2)});
+  }
+  for (const auto& spec : a.bounds) {
+    const std::string where = "--bounds " + spec;
+    const char* layout = "NAME=LO:HI, such as qL=5:7.5";
+    const auto equals = spec.find('='), colon = spec.find(':', equals == std::string::npos ? 0 : equals);
+    if (equals == std::string::npos || colon == std::string::npos || equals == 0) fail_usage(where, "'" + spec + "'", layout);
+    const std::string name = spec.substr(0, equals);
+    const model::Bounds b{parse_number(spec.substr(equals + 1, colon - equals - 1), where, layout),
+                          parse_number(spec.substr(colon + 1), where, layout)};
+    if (!s.base.find(name))
+      fail_usage(where, "parameter '" + name + "' unknown to circuit " + s.circuit.name, "a parameter of `bcg parameters`");
+    const auto at = std::find(s.names.begin(), s.names.end(), name);
+    if (at != s.names.end()) {
+      s.bounds[static_cast<std::size_t>(at - s.names.begin())] = b;
+    } else {
+      s.names.push_back(name);
+      s.bounds.push_back(b);
+    }
+  }
+  check_study(s, ErrorKind::usage, "bcg sensitivity");
+  if (s.method == Method::sobol && (s.samples & (s.samples - 1)) != 0)
+    std::fprintf(stderr, "bcg: warning: --samples %zu is not a power of two; Sobol points are balanced at powers of two\n",
+                 s.samples);
+  return s;
 }
 
 }  // namespace bcg::tools

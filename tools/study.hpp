@@ -24,6 +24,7 @@
 #include "bcg/model/circuit.hpp"
 #include "bcg/model/sensitivity.hpp"
 #include "bcg/model/simulate.hpp"
+#include "model_options.hpp"
 
 namespace bcg::tools {
 
@@ -67,6 +68,27 @@ struct StudyDesign {
 };
 
 StudyDesign study_design(const Study& study);
+
+/// A study as `bcg sensitivity` is asked for one: the names, ranges and sizes
+/// as given (unset sizes take the method's defaults), the model's options.
+struct StudyRequest {
+  ModelOptions model;
+  std::string method;  ///< morris or sobol
+  std::string params;  ///< NAME,NAME,...
+  double range_pct = 20.0;
+  std::vector<std::string> bounds;  ///< NAME=LO:HI
+  std::optional<std::size_t> samples, trajectories;
+  std::optional<int> levels;
+  std::uint64_t seed = 1;
+  std::size_t bootstrap = 100;
+  double confidence = 0.95;
+  int cycles = 8;
+  bool steady = false;
+};
+
+/// The study a request describes; check_study() refuses what cannot run
+/// (usage errors naming the command line's options).
+Study study_from_request(const StudyRequest& request);
 
 /// The parameter values of run `run`, scaled to the bounds.
 std::vector<double> run_parameters(const Study& study, const StudyDesign& design, std::size_t run);
