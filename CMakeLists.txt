@@ -15,6 +15,7 @@ option(BCG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(BCG_BUILD_TESTS "Build the tests" ON)
 option(BCG_BUILD_BENCHMARKS "Build the benchmarks in tests/bench" ON)
 option(BCG_BUILD_FUZZERS "Build the libFuzzer harnesses in tests/fuzz (clang only)" OFF)
+option(BCG_PYTHON "Build the Python package (tools/python/) when pybind11, Python 3 and NumPy are found" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
@@ -88,6 +89,34 @@ find_package(Ceres 2.1 REQUIRED)
 # MPI is optional: with it, `mpirun -np N bcg sensitivity` splits a study over ranks.
 find_package(MPI COMPONENTS CXX)
 
+# The Python package links the same libraries as the command (the same code,
+# the same numbers), so they are compiled as position-independent code; with
+# -fno-semantic-interposition GCC inlines and calls within a library as it
+# does without -fPIC. Not in a sanitizer build: an extension built with
+# AddressSanitizer loads only into a python started with libasan preloaded.
+set(BCG_PYTHON_MODULE OFF)
+if(BCG_PYTHON AND (BCG_SANITIZE OR BCG_BUILD_FUZZERS))
+  message(STATUS "Python package: not built with the sanitizers (an ASan extension needs libasan preloaded into python)")
+elseif(BCG_PYTHON)
+  # Debian's python3, not another one earlier on PATH (pyenv): its numpy and pytest are the packages'.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the package is built for")
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(BCG_PYTHON_MODULE ON)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      add_compile_options(-fno-semantic-interposition)
+    endif()
+  else()
+    message(STATUS "Python package: not built (needs Debian's pybind11-dev, python3-dev and python3-numpy)")
+  endif()
+endif()
+
 add_subdirectory(acquisition)
 add_subdirectory(dsp)
 add_subdirectory(model)
@@ -101,4 +130,8 @@ if(BCG_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(BCG_PYTHON_MODULE)
+  add_subdirectory(tools/python)  # after enable_testing(): it registers the pytest suite
 endif()

@@ -10,8 +10,12 @@ file(GLOB BCG_ACQUISITION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(bcg_acquisition ${BCG_ACQUISITION_SOURCES})
 target_include_directories(bcg_acquisition PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Debian's libz.a is not position-independent code: a target that sets
+# BCG_SHARED_ZLIB (the Python module, a shared object) links libz.so instead.
+find_library(BCG_ZLIB_SHARED NAMES libz.so z)
+set(bcg_zlib "$<IF:$<BOOL:$<TARGET_PROPERTY:BCG_SHARED_ZLIB>>,${BCG_ZLIB_SHARED},ZLIB::ZLIB>")
 target_link_libraries(bcg_acquisition PUBLIC bcg_base
-  PRIVATE ${NETTLE_LIBRARY} nlohmann_json::nlohmann_json ZLIB::ZLIB edflib::edflib Threads::Threads
+  PRIVATE ${NETTLE_LIBRARY} nlohmann_json::nlohmann_json ${bcg_zlib} edflib::edflib Threads::Threads
           ${CMAKE_DL_LIBS})
 
 # libmatio and libsndfile are opened at run time by their sonames (src/mat.cpp

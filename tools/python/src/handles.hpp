@@ -1,0 +1,45 @@
+// What the Python objects hold of the libraries: a recording, a processed
+// recording, a simulation. Each is made once, with the GIL released, and read
+// from Python afterwards.
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+#include <pybind11/pybind11.h>
+
+#include "bcg/acquisition.hpp"
+#include "bcg/dsp.hpp"
+#include "bcg/model/circuit.hpp"
+#include "bcg/model/simulate.hpp"
+#include "dsp_config.hpp"
+
+namespace bcg::python {
+namespace py = pybind11;
+
+struct RecordingHandle {
+  std::shared_ptr<const acquisition::Recording> recording;
+};
+
+struct ResultHandle {
+  dsp::TemplateResult result;
+  dsp::PipelineConfig config;
+  tools::DspSettings settings;
+  nlohmann::ordered_json summary;  ///< summary.json, as `bcg process` composes it
+  std::optional<double> subject_mass_kg;  ///< the recording's, when it gives one
+};
+
+struct SimulationHandle {
+  model::Circuit circuit;
+  model::Parameters parameters;
+  model::SimulationConfig config;
+  model::Simulation simulation;
+};
+
+void add_recording(py::module_& m);
+void add_process(py::module_& m);
+void add_model(py::module_& m);
+void add_analysis(py::module_& m);
+
+}  // namespace bcg::python
