@@ -108,7 +108,6 @@ elseif(BCG_PYTHON)
   endif()
   if(Python3_FOUND AND pybind11_FOUND)
     set(BCG_PYTHON_MODULE ON)
-    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
       add_compile_options(-fno-semantic-interposition)
     endif()
@@ -133,5 +132,7 @@ if(BCG_BUILD_TESTS)
 endif()
 
 if(BCG_PYTHON_MODULE)
+  set_target_properties(bcg_base bcg_acquisition bcg_dsp bcg_model bcg_compare bcg_tool_parts
+                        PROPERTIES POSITION_INDEPENDENT_CODE ON)
   add_subdirectory(tools/python)  # after enable_testing(): it registers the pytest suite
 endif()

@@ -114,9 +114,8 @@ std::tuple<py::object, SimulationHandle> fit(const ResultHandle& h, const std::v
     const auto target = compare::fit_target(h.result, mass, signals, h.config.bandpass);
     const auto result = compare::fit(fitted.circuit, parameters, target, config);
     fit_json = compare::fit_json(result);
-    // The fitted model as bcg simulate runs it (bcg fit's simulation.csv and metrics.json).
+    // The fitted model as bcg fit runs it for its simulation.csv and metrics.json.
     fitted.parameters = result.fitted;
-    fitted.config.keep_only_last_cycle = true;
     fitted.simulation = model::simulate(fitted.circuit, fitted.parameters, fitted.config);
   }
   return {to_python(nlohmann::json::parse(fit_json)), std::move(fitted)};

@@ -3,6 +3,7 @@
 // from Python afterwards.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <optional>
 
@@ -28,6 +29,7 @@ struct ResultHandle {
   tools::DspSettings settings;
   nlohmann::ordered_json summary;  ///< summary.json, as `bcg process` composes it
   std::optional<double> subject_mass_kg;  ///< the recording's, when it gives one
+  double engine_seconds = 0.0;  ///< in acquisition::read and dsp::run (the benchmark's reference)
 };
 
 struct SimulationHandle {
@@ -35,7 +37,13 @@ struct SimulationHandle {
   model::Parameters parameters;
   model::SimulationConfig config;
   model::Simulation simulation;
+  double engine_seconds = 0.0;  ///< in model::simulate
 };
+
+/// Seconds since `start` on the steady clock.
+inline double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
 void add_recording(py::module_& m);
 void add_process(py::module_& m);

@@ -24,7 +24,7 @@ SimulationHandle simulate(const tools::ModelOptions& options, int cycles, bool s
   if (cycles < 1) fail_argument("cycles", std::to_string(cycles), "a positive number of cycles");
   if (!(atol >= 0)) fail_argument("atol", std::to_string(atol), "0 (the default, 10 x rtol) or a positive tolerance");
   py::gil_scoped_release unlocked;
-  SimulationHandle h{options.circuit(), {}, {}, {}};
+  SimulationHandle h{options.circuit(), {}, {}, {}, 0.0};
   h.parameters = options.parameters(h.circuit);
   h.config.cycles = cycles;
   h.config.steady = steady;
@@ -32,7 +32,9 @@ SimulationHandle simulate(const tools::ModelOptions& options, int cycles, bool s
   h.config.rtol = rtol;
   h.config.atol = atol;
   h.config.keep_only_last_cycle = true;  // as bcg simulate: simulation.csv is the last cycle
+  const auto start = std::chrono::steady_clock::now();
   h.simulation = model::simulate(h.circuit, h.parameters, h.config);
+  h.engine_seconds = seconds_since(start);
   return h;
 }
 
@@ -77,6 +79,7 @@ void add_model(py::module_& m) {
                              })
       .def_property_readonly("circuit_name", [](const SimulationHandle& h) { return h.circuit.name; })
       .def_property_readonly("dt_s", [](const SimulationHandle& h) { return h.simulation.dt; })
+      .def_property_readonly("engine_seconds", [](const SimulationHandle& h) { return h.engine_seconds; })
       .def_property_readonly("period_s",
                              [](const SimulationHandle& h) { return h.circuit.period.evaluate(h.parameters); })
       .def_property_readonly("stats", [](const SimulationHandle& h) {

@@ -55,8 +55,8 @@ dsp::PipelineConfig pipeline_config(const PipelineRequest& request, tools::DspSe
 }
 
 ResultHandle finish(dsp::TemplateResult result, dsp::PipelineConfig config, tools::DspSettings settings,
-                    const tools::ProcessInput& input, std::optional<double> mass) {
-  ResultHandle h{std::move(result), std::move(config), std::move(settings), {}, mass};
+                    const tools::ProcessInput& input, std::optional<double> mass, double engine_seconds) {
+  ResultHandle h{std::move(result), std::move(config), std::move(settings), {}, mass, engine_seconds};
   h.summary = tools::process_summary(input, h.result, h.config, h.settings);
   return h;
 }
@@ -80,10 +80,12 @@ ResultHandle process_path(const std::filesystem::path& path, const std::string& 
   read_options.only_channels = {config.acc_channel};
   if (config.reference.kind != dsp::ReferenceKind::peaks && config.reference_channel != config.acc_channel)
     read_options.only_channels.push_back(config.reference_channel);
+  const auto start = std::chrono::steady_clock::now();
   const auto recording = acquisition::read(path, read_options);
   auto result = dsp::run(recording, config);
+  const double seconds = seconds_since(start);
   const auto input = tools::process_input(path, recording, config, settings);
-  return finish(std::move(result), config, std::move(settings), input, recording.metadata.subject_mass_kg);
+  return finish(std::move(result), config, std::move(settings), input, recording.metadata.subject_mass_kg, seconds);
 }
 
 ResultHandle process_recording(const RecordingHandle& handle, const PipelineRequest& request) {
@@ -92,9 +94,11 @@ ResultHandle process_recording(const RecordingHandle& handle, const PipelineRequ
   const auto& recording = *handle.recording;
   tools::DspSettings settings;
   const dsp::PipelineConfig config = pipeline_config(request, settings);
+  const auto start = std::chrono::steady_clock::now();
   auto result = dsp::run(recording, config);
+  const double seconds = seconds_since(start);
   const auto input = tools::process_input(recording.source, recording, config, settings);
-  return finish(std::move(result), config, std::move(settings), input, recording.metadata.subject_mass_kg);
+  return finish(std::move(result), config, std::move(settings), input, recording.metadata.subject_mass_kg, seconds);
 }
 
 using InputArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
@@ -117,10 +121,12 @@ ResultHandle process_arrays(const InputArray& acc, std::optional<InputArray> ref
     fail_argument("ref", "no reference array", "the finger-pulse (or ECG) samples, or ref_kind=\"peaks\" with times");
   const acquisition::ChannelView acc_view{"acc", unit, fs_hz, acc_samples, std::nullopt, std::nullopt};
   const acquisition::ChannelView ref_view{"ref", "", fs_hz, ref_samples, std::nullopt, std::nullopt};
+  const auto start = std::chrono::steady_clock::now();
   auto result = dsp::run(acc_view, ref_view, config);
+  const double seconds = seconds_since(start);
   const tools::ProcessInput input{"", "", "arrays", "acc",
                                   config.reference.kind == dsp::ReferenceKind::peaks ? settings.peaks_file : "ref"};
-  return finish(std::move(result), config, std::move(settings), input, std::nullopt);
+  return finish(std::move(result), config, std::move(settings), input, std::nullopt, seconds);
 }
 
 py::dict template_dict(const dsp::Template& t, bool calibrated) {
@@ -201,7 +207,8 @@ void add_process(py::module_& m) {
                              [](const ResultHandle& h) { return h.summary["config"].get<std::string>(); })
       .def_property_readonly("calibrated", [](const ResultHandle& h) { return h.result.calibrated; })
       .def_property_readonly("unit", [](const ResultHandle& h) { return h.result.unit; })
-      .def_property_readonly("subject_mass_kg", [](const ResultHandle& h) { return h.subject_mass_kg; });
+      .def_property_readonly("subject_mass_kg", [](const ResultHandle& h) { return h.subject_mass_kg; })
+      .def_property_readonly("engine_seconds", [](const ResultHandle& h) { return h.engine_seconds; });
 
   m.def("process_path", &process_path, py::arg("path"), py::arg("channels"), py::arg("fs"), py::arg("time_unit"),
         py::arg("resample_irregular"), py::arg("format"), py::arg("request"));

@@ -1,0 +1,116 @@
+"""bcg.process against `bcg process`: the same template, beats and summary
+from a path (bit for bit) and from numpy arrays (within 1e-9)."""
+
+import json
+import struct
+
+import numpy as np
+import pytest
+
+import bcg
+from conftest import assert_columns_equal, read_csv, read_json, run_cli
+
+
+def test_a_path_gives_the_commands_files_bit_for_bit(sample, sample_cli):
+    result = bcg.process(sample, epoch_s=120)
+    assert_columns_equal(result.template, read_csv(sample_cli / "template.csv"))
+    assert_columns_equal(result.beats, read_csv(sample_cli / "beats.csv"))
+    assert result.summary == read_json(sample_cli / "summary.json")
+    assert result.config_toml == (sample_cli / "config.toml").read_text()
+    summary = result.summary
+    assert len(result.epochs) == len(summary["epochs"])
+    for epoch, entry in zip(result.epochs, summary["epochs"]):
+        if "file" in entry:
+            assert_columns_equal(epoch, read_csv(sample_cli / entry["file"]))
+        else:
+            assert epoch is None
+
+
+def test_settings_and_flags_as_the_command_takes_them(synth, tmp_path):
+    out = tmp_path / "out"
+    run_cli("process", synth["flac"], "--set", "dsp.low_hz=0.5", "--set", "dsp.amplitude_rule=false",
+            "--set", "dsp.filter_order=3", "--ref", "pulse", "--out", out)
+    result = bcg.process(synth["flac"], low_hz=0.5, amplitude_rule=False, filter_order=3, ref="pulse")
+    assert_columns_equal(result.template, read_csv(out / "template.csv"))
+    assert_columns_equal(result.beats, read_csv(out / "beats.csv"))
+    assert result.summary == read_json(out / "summary.json")
+    # The config it wrote repeats the run.
+    again = bcg.process(synth["flac"], config=out / "config.toml")
+    assert_columns_equal(again.template, result.template)
+
+
+def test_a_recording_read_first_gives_the_same_numbers(synth, tmp_path):
+    out = tmp_path / "out"
+    run_cli("process", synth["flac"], "--out", out)
+    recording = bcg.read(synth["flac"])
+    result = bcg.process(recording)
+    assert_columns_equal(result.template, read_csv(out / "template.csv"))
+    assert_columns_equal(result.beats, read_csv(out / "beats.csv"))
+    assert result.summary == read_json(out / "summary.json")
+
+
+def wav_float32_channels(path):
+    """The samples of a WAV of float32 frames, read here with numpy (not by bcg): (rate, frames x channels)."""
+    data = open(path, "rb").read()
+    assert data[:4] == b"RIFF" and data[8:12] == b"WAVE"
+    at, fmt, samples = 12, None, None
+    while at + 8 <= len(data):
+        kind, size = data[at:at + 4], struct.unpack("<I", data[at + 4:at + 8])[0]
+        body = data[at + 8:at + 8 + size]
+        if kind == b"fmt ":
+            fmt = struct.unpack("<HHIIHH", body[:16])
+        elif kind == b"data":
+            samples = body
+        at += 8 + size + (size & 1)
+    encoding, channels, rate, _, _, bits = fmt
+    assert bits == 32 and encoding in (3, 0xFFFE)  # IEEE float (or extensible with float)
+    return rate, np.frombuffer(samples, dtype="<f4").reshape(-1, channels)
+
+
+def test_arrays_give_the_commands_numbers_within_1e_9(synth, tmp_path):
+    out = tmp_path / "out"
+    run_cli("process", synth["wav"], "--out", out)
+    rate, frames = wav_float32_channels(synth["wav"])
+    names = [c["name"] for c in read_json(synth["wav"] + ".json")["channels"]]
+    scale = [c.get("scale", 1.0) for c in read_json(synth["wav"] + ".json")["channels"]]
+    acc = frames[:, names.index("acc_y")].astype(np.float64) * scale[names.index("acc_y")]
+    ref = frames[:, names.index("pulse")].astype(np.float64) * scale[names.index("pulse")]
+    result = bcg.process(acc=acc, ref=ref, fs=rate, unit="V")
+    template, beats = read_csv(out / "template.csv"), read_csv(out / "beats.csv")
+    assert_columns_equal(result.template, template, rtol=0, atol=1e-9)
+    assert_columns_equal(result.beats, beats, rtol=0, atol=1e-9)
+    expected = read_json(out / "summary.json")
+    assert result.summary["beats"] == expected["beats"]
+    assert result.summary["heart_rate_bpm"] == pytest.approx(expected["heart_rate_bpm"], abs=1e-9)
+    assert result.summary["input"]["file"] is None and result.summary["input"]["format"] == "arrays"
+    # A float32 array and a strided column are converted (copied) first: the same numbers.
+    strided = bcg.process(acc=frames[:, names.index("acc_y")] * np.float32(scale[names.index("acc_y")]),
+                          ref=ref, fs=rate, unit="V")
+    assert strided.summary["beats"] == expected["beats"]
+
+
+def test_peak_times_as_an_array_or_a_file(synth, tmp_path):
+    first = bcg.process(synth["flac"])
+    kept = first.beats["start_s"]
+    times = np.append(kept, first.beats["end_s"][-1])
+    peaks_file = tmp_path / "peaks.txt"
+    peaks_file.write_text("t_s\n" + "\n".join(repr(float(t)) for t in times) + "\n")
+    out = tmp_path / "out"
+    run_cli("process", synth["flac"], "--ref-kind", "peaks", "--ref", peaks_file, "--out", out)
+    from_file = bcg.process(synth["flac"], ref_file=peaks_file)
+    assert_columns_equal(from_file.template, read_csv(out / "template.csv"))
+    assert from_file.summary == read_json(out / "summary.json")
+    from_array = bcg.process(synth["flac"], ref_kind="peaks", ref=times)
+    assert_columns_equal(from_array.template, from_file.template)
+
+
+def test_waveforms_and_pandas(synth):
+    result = bcg.process(synth["flac"], waveforms=True)
+    kept = int(np.sum(result.beats["status"] == "kept"))
+    assert result.waveforms.shape == (kept, 800)
+    # The template is the mean of the kept, aligned waveforms (step 7).
+    np.testing.assert_allclose(result.waveforms.mean(axis=0), result.template["acc_m_s2"], rtol=0, atol=1e-12)
+    pandas = pytest.importorskip("pandas")
+    template, beats = result.to_pandas()
+    assert isinstance(template, pandas.DataFrame) and list(template.columns)[0] == "t_s"
+    assert len(beats) == result.summary["beats"]["detected"]
