@@ -23,7 +23,7 @@ packages=(
   libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox chromium chromium-driver libpng-dev
-  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib python3-pandas
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib python3-pandas python3-venv python3-wheel
 )
 
 missing=()

@@ -55,6 +55,9 @@ def main():
     row("bcg.process(recording)  10 min, 1 kHz", *measure(lambda: bcg.process(recording), n))
     row("bcg.process(acc=, ref=, fs=) the same arrays", *measure(lambda: bcg.process(acc=acc, ref=ref, fs=1000.0,
                                                                                     unit="V"), n))
+    acc32, ref32 = acc.astype("float32"), ref.astype("float32")
+    row("bcg.process(acc=, ref=) float32: copied first", *measure(lambda: bcg.process(acc=acc32, ref=ref32, fs=1000.0,
+                                                                                     unit="V"), n))
     row("bcg.process(path)  read + pipeline", *measure(lambda: bcg.process(str(SAMPLE)), n))
     row("bcg.simulate(cycles=1, dt=0.01)", *measure(lambda: bcg.simulate(cycles=1, dt=0.01), n))
     row("bcg.simulate()  8 cycles", *measure(lambda: bcg.simulate(), max(3, n // 4)))

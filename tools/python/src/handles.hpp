@@ -45,6 +45,12 @@ inline double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+/// The options of `bcg info` and `bcg process` for reading a file
+/// (--channels, --fs, --time-unit, --resample-irregular, --format).
+acquisition::ReadOptions read_options(const std::string& channel_names, std::optional<double> fs_hz,
+                                      const std::string& time_unit, bool resample_irregular,
+                                      const std::string& format);
+
 void add_recording(py::module_& m);
 void add_process(py::module_& m);
 void add_model(py::module_& m);

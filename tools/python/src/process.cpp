@@ -4,7 +4,6 @@
 #include <pybind11/stl/filesystem.h>
 
 #include "bcg/helper_task.hpp"
-#include "commands.hpp"
 #include "convert.hpp"
 #include "handles.hpp"
 #include "process_run.hpp"
@@ -68,20 +67,14 @@ ResultHandle process_path(const std::filesystem::path& path, const std::string& 
   start_helper_threads(2);
   tools::DspSettings settings;
   const dsp::PipelineConfig config = pipeline_config(request, settings);
-  tools::RecordingOptions recording_options;
-  recording_options.channels = channel_names;
-  recording_options.fs_hz = fs_hz;
-  recording_options.time_unit = time_unit;
-  recording_options.resample_irregular = resample_irregular;
-  recording_options.format = format;
   // As `bcg process` reads: the channels the pipeline uses, with the checksum.
-  auto read_options = recording_options.read_options();
-  read_options.checksum = true;
-  read_options.only_channels = {config.acc_channel};
+  auto options = read_options(channel_names, fs_hz, time_unit, resample_irregular, format);
+  options.checksum = true;
+  options.only_channels = {config.acc_channel};
   if (config.reference.kind != dsp::ReferenceKind::peaks && config.reference_channel != config.acc_channel)
-    read_options.only_channels.push_back(config.reference_channel);
+    options.only_channels.push_back(config.reference_channel);
   const auto start = std::chrono::steady_clock::now();
-  const auto recording = acquisition::read(path, read_options);
+  const auto recording = acquisition::read(path, options);
   auto result = dsp::run(recording, config);
   const double seconds = seconds_since(start);
   const auto input = tools::process_input(path, recording, config, settings);

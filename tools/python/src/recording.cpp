@@ -33,23 +33,30 @@ py::dict metadata_dict(const acquisition::Metadata& m) {
 RecordingHandle read(const std::filesystem::path& path, const std::string& channel_names, std::optional<double> fs_hz,
                      const std::string& time_unit, bool resample_irregular, const std::string& format,
                      const std::vector<std::string>& only, bool checksum) {
+  auto options = read_options(channel_names, fs_hz, time_unit, resample_irregular, format);
+  options.only_channels = only;
+  options.checksum = checksum;
+  py::gil_scoped_release unlocked;
+  start_helper_threads(2);
+  return {std::make_shared<const acquisition::Recording>(acquisition::read(path, options))};
+}
+
+}  // namespace
+
+acquisition::ReadOptions read_options(const std::string& channel_names, std::optional<double> fs_hz,
+                                      const std::string& time_unit, bool resample_irregular,
+                                      const std::string& format) {
+  // The command line's choices for --time-unit, which CLI11 checks there.
+  if (!time_unit.empty() && time_unit != "s" && time_unit != "ms")
+    fail_argument("time_unit", "'" + time_unit + "'", "s or ms");
   tools::RecordingOptions options;
   options.channels = channel_names;
   options.fs_hz = fs_hz;
   options.format = format;
   options.time_unit = time_unit;
   options.resample_irregular = resample_irregular;
-  if (!time_unit.empty() && time_unit != "s" && time_unit != "ms")
-    fail_argument("time_unit", "'" + time_unit + "'", "s or ms");
-  auto read_options = options.read_options();
-  read_options.only_channels = only;
-  read_options.checksum = checksum;
-  py::gil_scoped_release unlocked;
-  start_helper_threads(2);
-  return {std::make_shared<const acquisition::Recording>(acquisition::read(path, read_options))};
+  return options.read_options();
 }
-
-}  // namespace
 
 void add_recording(py::module_& m) {
   py::class_<RecordingHandle>(m, "_Recording", "A recording as read (see bcg.Recording).")
