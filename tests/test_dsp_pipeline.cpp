@@ -347,3 +347,33 @@ TEST(DspPipeline, GivenPeakTimesAreUsedAsTheyAre) {
 }
 
 }  // namespace
+
+// The samples of a caller's arrays (the Python package's numpy input) are
+// processed in place as the same samples in a Recording are, to the bit,
+// and an error names the channel without a file.
+TEST(DspPipeline, ChannelViewsGiveTheRecordingsResult) {
+  const auto s = bcg::test::make_synthetic({.duration_s = 60.0, .ectopic = false, .motion_bursts = 0});
+  const auto& acc = s.recording.channel("acc_y");
+  const auto& ref = s.recording.channel("pulse");
+  const auto from_recording = bcg::dsp::run(s.recording, {});
+  const auto from_views = bcg::dsp::run(bcg::acquisition::view_of(acc), bcg::acquisition::view_of(ref), {});
+  EXPECT_EQ(from_views.overall.acc, from_recording.overall.acc);
+  EXPECT_EQ(from_views.overall.acc_sd, from_recording.overall.acc_sd);
+  EXPECT_EQ(from_views.overall.disp, from_recording.overall.disp);
+  ASSERT_EQ(from_views.beats.size(), from_recording.beats.size());
+  for (std::size_t k = 0; k < from_views.beats.size(); ++k) {
+    EXPECT_EQ(from_views.beats[k].status, from_recording.beats[k].status);
+    EXPECT_EQ(from_views.beats[k].start, from_recording.beats[k].start);
+  }
+  EXPECT_EQ(from_views.unit, "m/s^2");
+
+  const std::vector<double> flat(acc.samples.size(), 0.25);
+  bcg::acquisition::ChannelView flat_view{"acc", "V", acc.rate_hz, flat, std::nullopt, std::nullopt};
+  try {
+    (void)bcg::dsp::run(flat_view, bcg::acquisition::view_of(ref), {});
+    ADD_FAILURE() << "a flat channel was processed";
+  } catch (const bcg::Error& e) {
+    EXPECT_EQ(e.where(), "channel 'acc'");
+    EXPECT_NE(e.found().find("flat channel"), std::string::npos);
+  }
+}

@@ -14,7 +14,7 @@ modeling", IEEE TBME 2019), with numpy arrays in and out:
 >>> bcg.compare(result, sim)["fA"]["correlation"]
 
 Every function is one command's work: :func:`read` (``bcg info``),
-:func:`process` (``bcg process``), :func:`simulate` (``bcg simulate``),
+:func:`bandpass` (``bcg filter``), :func:`process` (``bcg process``), :func:`simulate` (``bcg simulate``),
 :func:`compare` (``bcg compare``), :func:`fit` (``bcg fit``),
 :func:`sensitivity` (``bcg sensitivity``) and :func:`parameters`
 (``bcg parameters``). They run the same C++ code, so a template, a beat table,
@@ -49,6 +49,7 @@ __all__ = [
     "FitResult",
     "Sensitivity",
     "read",
+    "bandpass",
     "process",
     "simulate",
     "compare",
@@ -283,6 +284,35 @@ def read(
     return Recording(handle)
 
 
+def bandpass(
+    x: Union[np.ndarray, Sequence[float]], fs: float, *, config: Optional[PathLike] = None, **dsp: Any
+) -> np.ndarray:
+    """One signal band-passed exactly as :func:`process` band-passes the
+    acceleration, as ``bcg filter`` writes it: scipy's ``butter(order,
+    [low_hz, high_hz], 'bandpass', fs=fs, output='sos')`` applied with
+    ``sosfiltfilt`` (or ``sosfilt`` with ``zero_phase=False``).
+
+    Parameters
+    ----------
+    x : array
+        The samples (a 1-D array; float64 in C order is read in place).
+    fs : float
+        Their sample rate in Hz.
+    config : path, optional
+        A TOML file with a ``[dsp]`` table.
+    **dsp
+        ``low_hz`` (0.7), ``high_hz`` (15), ``filter_order`` (4),
+        ``zero_phase`` (True), as ``--set dsp.KEY=VALUE``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The filtered samples, in the signal's unit.
+    """
+    sets = [f"dsp.{key}={_text(value)}" for key, value in dsp.items()]
+    return _bcg.bandpass(x, float(fs), _optional_path(config, "config"), sets)
+
+
 class Result:
     """A processed recording, as :func:`process` returns it: what ``bcg
     process`` writes as template.csv, beats.csv, summary.json and epochs/.
@@ -341,9 +371,10 @@ class Result:
 
     def __repr__(self) -> str:
         b = self.summary["beats"]
+        rate = self.summary["heart_rate_bpm"]
         return (
             f"<bcg.Result {b['kept']} of {b['detected']} beats kept, "
-            f"{self.summary['heart_rate_bpm']:.1f} bpm, template in {self.summary['unit'] or '?'}>"
+            f"{'?' if rate is None else format(rate, '.1f')} bpm, template in {self.summary['unit'] or '?'}>"
         )
 
 

@@ -51,6 +51,8 @@ def read(
     checksum: bool = ...,
 ) -> Recording: ...
 
+def bandpass(x: ArrayLike, fs: float, *, config: Optional[PathLike] = ..., **dsp: Any) -> npt.NDArray[np.float64]: ...
+
 class Result:
     template: dict[str, npt.NDArray[np.float64]]
     beats: dict[str, npt.NDArray[Any]]

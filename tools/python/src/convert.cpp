@@ -2,6 +2,8 @@
 
 #include <Python.h>
 
+#include <filesystem>
+
 namespace bcg::python {
 namespace {
 
@@ -63,16 +65,20 @@ void set_error_type(py::object type) {
 
 void register_error_translator() {
   py::register_exception_translator([](std::exception_ptr thrown) {
+    auto raise = [](const char* message, const char* kind, const std::string& where, const std::string& found,
+                    const std::string& expected) {
+      PyObject* type = error_type ? error_type : PyExc_RuntimeError;
+      py::object instance = error_type ? py::reinterpret_borrow<py::object>(type)(message, kind, where, found, expected)
+                                       : py::reinterpret_borrow<py::object>(type)(message);
+      PyErr_SetObject(type, instance.ptr());
+    };
     try {
       if (thrown) std::rethrow_exception(thrown);
     } catch (const bcg::Error& e) {
-      PyObject* type = error_type ? error_type : PyExc_RuntimeError;
-      const char* kind = e.kind() == ErrorKind::usage ? "usage" : "bad_data";
-      py::object instance = error_type
-                                ? py::reinterpret_borrow<py::object>(type)(e.what(), kind, e.where(), e.found(),
-                                                                            e.expected())
-                                : py::reinterpret_borrow<py::object>(type)(e.what());
-      PyErr_SetObject(type, instance.ptr());
+      raise(e.what(), e.kind() == ErrorKind::usage ? "usage" : "bad_data", e.where(), e.found(), e.expected());
+    } catch (const std::filesystem::filesystem_error& e) {
+      // The command prints these as they are and exits 1: bad data.
+      raise(e.what(), "bad_data", e.path1().string(), e.code().message(), "");
     }
   });
 }

@@ -122,6 +122,23 @@ ResultHandle process_arrays(const InputArray& acc, std::optional<InputArray> ref
   return finish(std::move(result), config, std::move(settings), input, std::nullopt, seconds);
 }
 
+// As `bcg filter`: the band-pass of `bcg process` (its [dsp] settings) on one signal.
+py::array_t<double> bandpass(const InputArray& x, double fs_hz, const std::string& config_file,
+                             const std::vector<std::string>& sets) {
+  const auto samples = samples_of(x, "x");
+  std::vector<double> y;
+  {
+    py::gil_scoped_release unlocked;
+    dsp::PipelineConfig config;
+    tools::DspSettings settings;
+    if (!config_file.empty()) settings.load_file(config_file, config);
+    for (const auto& assignment : sets) settings.apply_set(assignment, config);
+    if (!(fs_hz > 0)) fail_argument("fs", std::to_string(fs_hz) + " Hz", "a positive sample rate");
+    y = dsp::bandpass(samples, fs_hz, config.bandpass);
+  }
+  return owning_array(std::move(y));
+}
+
 py::dict template_dict(const dsp::Template& t, bool calibrated) {
   const auto names = tools::template_columns(calibrated);
   std::vector<double> time(t.acc.size());
@@ -203,6 +220,7 @@ void add_process(py::module_& m) {
       .def_property_readonly("subject_mass_kg", [](const ResultHandle& h) { return h.subject_mass_kg; })
       .def_property_readonly("engine_seconds", [](const ResultHandle& h) { return h.engine_seconds; });
 
+  m.def("bandpass", &bandpass, py::arg("x"), py::arg("fs"), py::arg("config"), py::arg("sets"));
   m.def("process_path", &process_path, py::arg("path"), py::arg("channels"), py::arg("fs"), py::arg("time_unit"),
         py::arg("resample_irregular"), py::arg("format"), py::arg("request"));
   m.def("process_recording", &process_recording, py::arg("recording"), py::arg("request"));

@@ -114,3 +114,11 @@ def test_waveforms_and_pandas(synth):
     template, beats = result.to_pandas()
     assert isinstance(template, pandas.DataFrame) and list(template.columns)[0] == "t_s"
     assert len(beats) == result.summary["beats"]["detected"]
+
+
+def test_bandpass_gives_bcg_filter(synth, tmp_path):
+    out = tmp_path / "acc_y.csv"
+    run_cli("filter", synth["flac"], "--channel", "acc_y", "--set", "dsp.high_hz=20", "--out", out)
+    recording = bcg.read(synth["flac"])
+    filtered = bcg.bandpass(recording.channels["acc_y"], recording.rates_hz["acc_y"], high_hz=20)
+    assert_columns_equal({"t_s": read_csv(out)["t_s"], "acc_y": filtered}, read_csv(out))
