@@ -197,16 +197,21 @@ tools::StudyRequest study_request(const tools::ModelOptions& model, const std::s
 
 void add_analysis(py::module_& m) {
   m.def("compare_result", &compare_result, py::arg("result"), py::arg("simulation").none(true),
-        py::arg("simulation_dir"), py::arg("mass_kg"), py::arg("fit_heart_rate"), py::arg("model"));
+        py::arg("simulation_dir"), py::arg("mass_kg"), py::arg("fit_heart_rate"), py::arg("model"),
+        "A processed recording against the model (see bcg.compare).");
   m.def("compare_template", &compare_template, py::arg("template"), py::arg("simulation").none(true),
-        py::arg("simulation_dir"), py::arg("mass_kg"), py::arg("fit_heart_rate"), py::arg("model"));
+        py::arg("simulation_dir"), py::arg("mass_kg"), py::arg("fit_heart_rate"), py::arg("model"),
+        "bcg compare --template (see bcg.compare).");
   m.def("fit", &fit, py::arg("result"), py::arg("params"), py::arg("bounds"), py::arg("mass_kg"), py::arg("signals"),
-        py::arg("starts"), py::arg("max_iterations"), py::arg("threads"), py::arg("model"));
+        py::arg("starts"), py::arg("max_iterations"), py::arg("threads"), py::arg("model"),
+        "bcg fit on a processed recording (see bcg.fit).");
   py::class_<tools::StudyRequest>(m, "_StudyRequest");
   m.def("study_request", &study_request, py::arg("model"), py::arg("method"), py::arg("params"), py::arg("range_pct"),
         py::arg("bounds"), py::arg("samples"), py::arg("trajectories"), py::arg("levels"), py::arg("seed"),
-        py::arg("bootstrap"), py::arg("confidence"), py::arg("cycles"), py::arg("steady"));
-  m.def("sensitivity", &sensitivity, py::arg("request"), py::arg("threads"));
+        py::arg("bootstrap"), py::arg("confidence"), py::arg("cycles"), py::arg("steady"),
+        "A study as bcg sensitivity is asked for it.");
+  m.def("sensitivity", &sensitivity, py::arg("request"), py::arg("threads"),
+        "bcg sensitivity in this process (see bcg.sensitivity).");
 }
 
 }  // namespace bcg::python

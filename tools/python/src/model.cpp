@@ -64,7 +64,7 @@ py::list parameters(const tools::ModelOptions& options) {
 void add_model(py::module_& m) {
   py::class_<tools::ModelOptions>(m, "_ModelOptions");
   m.def("model_options", &model_options, py::arg("circuit"), py::arg("parameters"), py::arg("sets"),
-        py::arg("preset"));
+        py::arg("preset"), "--circuit, --parameters, --set NAME=VALUE..., --preset (empty: not given).");
 
   py::class_<SimulationHandle>(m, "_Simulation", "A model run (see bcg.Simulation).")
       .def_property_readonly("series",
@@ -95,8 +95,8 @@ void add_model(py::module_& m) {
       });
 
   m.def("simulate", &simulate, py::arg("model"), py::arg("cycles"), py::arg("steady"), py::arg("dt"), py::arg("rtol"),
-        py::arg("atol"));
-  m.def("parameters", &parameters, py::arg("model"));
+        py::arg("atol"), "bcg simulate (see bcg.simulate).");
+  m.def("parameters", &parameters, py::arg("model"), "bcg parameters --json (see bcg.parameters).");
 }
 
 }  // namespace bcg::python

@@ -185,7 +185,8 @@ py::dict beats_dict(const std::vector<dsp::Beat>& beats) {
 void add_process(py::module_& m) {
   py::class_<PipelineRequest>(m, "_PipelineRequest");
   m.def("pipeline_request", &pipeline_request, py::arg("config"), py::arg("acc"), py::arg("ref"), py::arg("ref_kind"),
-        py::arg("epoch_s"), py::arg("sets"), py::arg("keep_waveforms"), py::arg("peak_times_s"));
+        py::arg("epoch_s"), py::arg("sets"), py::arg("keep_waveforms"), py::arg("peak_times_s"),
+        "The pipeline's options as bcg process takes them (empty text: not given).");
 
   py::class_<ResultHandle>(m, "_Result", "A processed recording (see bcg.Result).")
       .def_property_readonly("template",
@@ -220,12 +221,15 @@ void add_process(py::module_& m) {
       .def_property_readonly("subject_mass_kg", [](const ResultHandle& h) { return h.subject_mass_kg; })
       .def_property_readonly("engine_seconds", [](const ResultHandle& h) { return h.engine_seconds; });
 
-  m.def("bandpass", &bandpass, py::arg("x"), py::arg("fs"), py::arg("config"), py::arg("sets"));
+  m.def("bandpass", &bandpass, py::arg("x"), py::arg("fs"), py::arg("config"), py::arg("sets"),
+        "One signal through the pipeline's band-pass (see bcg.bandpass).");
   m.def("process_path", &process_path, py::arg("path"), py::arg("channels"), py::arg("fs"), py::arg("time_unit"),
-        py::arg("resample_irregular"), py::arg("format"), py::arg("request"));
-  m.def("process_recording", &process_recording, py::arg("recording"), py::arg("request"));
+        py::arg("resample_irregular"), py::arg("format"), py::arg("request"),
+        "bcg process on a file, read as the command reads it (see bcg.process).");
+  m.def("process_recording", &process_recording, py::arg("recording"), py::arg("request"),
+        "bcg process on a recording read before.");
   m.def("process_arrays", &process_arrays, py::arg("acc"), py::arg("ref"), py::arg("fs"), py::arg("unit"),
-        py::arg("request"));
+        py::arg("request"), "bcg process on two arrays (float64 in C order read in place).");
 }
 
 }  // namespace bcg::python

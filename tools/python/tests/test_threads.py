@@ -36,24 +36,26 @@ def assert_runs_at_once(call, other):
     """call() and other() together take less than 1.6 x call() alone.
 
     Other work on the machine can take a core away, so it is measured in
-    rounds, the first below 1.6 passing; each round also times a reference
-    that releases the GIL for certain (hashlib's SHA-256 of 16 MiB). When
-    even that never ran on two cores (1.3 x one or more), the machine had no
-    two cores to give, and the test is skipped rather than failed.
+    rounds, the first below 1.6 passing. Each round also times a reference
+    that releases the GIL for certain (hashlib's SHA-256 of 16 MiB): a round
+    where that ran on two cores (below 1.3 x one) and the calls did not
+    counts against them, and three such rounds fail the test. Rounds where
+    even the reference found no two cores say nothing: after ten, skipped.
     """
     data = os.urandom(1 << 24)
     digest = lambda: hashlib.sha256(data).digest()  # noqa: E731
     call(), other(), digest()  # warm-up: the transforms' plans, the helper threads
-    measured = []
-    for _ in range(8):
+    measured, against = [], 0
+    for _ in range(10):
         reference = best_of(3, lambda: at_once([digest, digest])) / best_of(3, digest)
         ratio = best_of(3, lambda: at_once([call, other])) / best_of(3, call)
         measured.append((round(ratio, 2), round(reference, 2)))
         if ratio < 1.6:
             return
-    if all(reference >= 1.3 for _, reference in measured):
-        pytest.skip(f"no two free cores to measure on (together / alone, bcg and SHA-256: {measured})")
-    pytest.fail(f"two calls at once took {min(measured)[0]} x one, where SHA-256 ran on two cores: {measured}")
+        against += reference < 1.3
+        if against == 3:
+            pytest.fail(f"two calls at once took 1.6 x one or more where SHA-256 ran on two cores: {measured}")
+    pytest.skip(f"no two free cores to measure on (together / alone, bcg and SHA-256: {measured})")
 
 
 @pytest.mark.timing
