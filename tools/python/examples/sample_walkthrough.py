@@ -49,9 +49,10 @@ def main() -> None:
         beats_axis.plot(result.beats["start_s"][chosen], result.beats["length_s"][chosen], ".", label=fate)
     beats_axis.set(xlabel="time (s)", ylabel="beat length (s)", title="Beats and their fate")
     beats_axis.legend(loc="upper right", fontsize="small")
-    template_axis.plot(t, result.waveforms.T, color="0.85", linewidth=0.3)
-    template_axis.fill_between(t, acc - sd, acc + sd, color="C0", alpha=0.3, label="+-SD")
+    template_axis.plot(t, result.waveforms.T, color="0.88", linewidth=0.3)  # every kept beat
     template_axis.plot(t, acc, color="C0", label=f"template ({result.summary['template']['waveforms']} beats)")
+    template_axis.plot(t, acc + sd, "--", color="C1", linewidth=1, label="+-SD")
+    template_axis.plot(t, acc - sd, "--", color="C1", linewidth=1)
     template_axis.set(xlabel="time from the pulse peak (s)", ylabel="acceleration (m/s$^2$)", title="BCG template")
     template_axis.set_ylim(1.5 * (acc - sd).min(), 1.5 * (acc + sd).max())
     template_axis.legend(loc="upper right", fontsize="small")
