@@ -1,7 +1,6 @@
 """bcg.process against `bcg process`: the same template, beats and summary
 from a path (bit for bit) and from numpy arrays (within 1e-9)."""
 
-import json
 import struct
 
 import numpy as np
