@@ -492,6 +492,11 @@ def process(
     acc_name = "" if acc is None else str(acc)
     reference_name = ref_name or ("" if ref is None or peak_times is not None else _path(ref, "ref"))
     if isinstance(source, Recording):
+        given = [name for name, value in (("channels", channels), ("fs", fs), ("time_unit", time_unit),
+                                          ("resample_irregular", resample_irregular), ("format", format)) if value]
+        if given:
+            raise _refuse(given[0], "a reading option with a Recording, which was read before",
+                          "the option given to bcg.read, or a path as the source")
         return Result(_bcg.process_recording(source._handle, request(acc_name, reference_name)))
     return Result(
         _bcg.process_path(

@@ -85,6 +85,13 @@ def test_arrays_that_cannot_be_processed():
     assert raised.value.where == "channel 'ref'" and raised.value.kind == "bad_data"
 
 
+def test_reading_options_belong_to_read(synth):
+    recording = bcg.read(synth["flac"])
+    with pytest.raises(bcg.Error) as raised:
+        bcg.process(recording, fs=500)
+    assert raised.value.where == "fs" and raised.value.kind == "usage"
+
+
 def test_the_error_survives_pickling():
     error = bcg.Error("x: found y; expected z", "usage", "x", "y", "z")
     again = pickle.loads(pickle.dumps(error))
