@@ -349,8 +349,9 @@ TEST(DspPipeline, GivenPeakTimesAreUsedAsTheyAre) {
 }  // namespace
 
 // The samples of a caller's arrays (the Python package's numpy input) are
-// processed in place as the same samples in a Recording are, to the bit,
-// and an error names the channel without a file.
+// processed in place as the same samples in a Recording are, to the bit, as
+// they are with every step on the calling thread; an error names the
+// channel without a file.
 TEST(DspPipeline, ChannelViewsGiveTheRecordingsResult) {
   const auto s = bcg::test::make_synthetic({.duration_s = 60.0, .ectopic = false, .motion_bursts = 0});
   const auto& acc = s.recording.channel("acc_y");
@@ -366,6 +367,24 @@ TEST(DspPipeline, ChannelViewsGiveTheRecordingsResult) {
     EXPECT_EQ(from_views.beats[k].start, from_recording.beats[k].start);
   }
   EXPECT_EQ(from_views.unit, "m/s^2");
+
+  // Every step on the calling thread: the same numbers.
+  bcg::dsp::PipelineConfig alone;
+  alone.helper_threads = false;
+  alone.epoch_s = 20.0;
+  bcg::dsp::PipelineConfig beside = alone;
+  beside.helper_threads = true;
+  const auto one_thread = bcg::dsp::run(s.recording, alone), helped = bcg::dsp::run(s.recording, beside);
+  EXPECT_EQ(one_thread.overall.acc, helped.overall.acc);
+  EXPECT_EQ(one_thread.overall.acc_sd, helped.overall.acc_sd);
+  EXPECT_EQ(one_thread.overall.acc_median, helped.overall.acc_median);
+  ASSERT_EQ(one_thread.epochs.size(), helped.epochs.size());
+  for (std::size_t e = 0; e < helped.epochs.size(); ++e) {
+    ASSERT_EQ(one_thread.epochs[e].result.has_value(), helped.epochs[e].result.has_value());
+    if (helped.epochs[e].result) {
+      EXPECT_EQ(one_thread.epochs[e].result->acc, helped.epochs[e].result->acc);
+    }
+  }
 
   const std::vector<double> flat(acc.samples.size(), 0.25);
   bcg::acquisition::ChannelView flat_view{"acc", "V", acc.rate_hz, flat, std::nullopt, std::nullopt};

@@ -59,11 +59,11 @@ void check_config(const PipelineConfig& config) {
 // a run makes five such calls, an epoch run or a benchmark many more. Each
 // half makes its own resampler or lag search, and each item (a pair of beats
 // there) is computed as it would be alone, so the results do not depend on
-// the split.
+// the split. Not `parallel`: both halves here, one after the other.
 template <class Work>
-void in_two_halves(std::size_t count, Work&& work) {
+void in_two_halves(bool parallel, std::size_t count, Work&& work) {
   constexpr std::size_t worth_a_thread = 32;
-  if (count < worth_a_thread) {
+  if (!parallel || count < worth_a_thread) {
     work(std::size_t{0}, count);
     return;
   }
@@ -110,7 +110,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
       const Beat& beat = beats[candidates[by_length[j]]];
       return filtered.subspan(beat.start, beat.end - beat.start);
     };
-    in_two_halves((count + 1) / 2, [&](std::size_t from, std::size_t to) {
+    in_two_halves(config.helper_threads, (count + 1) / 2, [&](std::size_t from, std::size_t to) {
       detail::TwoStepFourierResampler resampler(median_length, samples);
       for (std::size_t pair = from; pair < to; ++pair) {
         const std::size_t j = 2 * pair;
@@ -149,7 +149,8 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
     const std::size_t height = rows.size();
     std::vector<double> out(samples);
-    in_two_halves((samples + block - 1) / block, [&](std::size_t first_block, std::size_t end_block) {
+    const std::size_t blocks = (samples + block - 1) / block;
+    in_two_halves(config.helper_threads, blocks, [&](std::size_t first_block, std::size_t end_block) {
       std::vector<double> columns(block * height);
       // Each sample's median is close to the one before it: the guess.
       detail::MedianNear median_near;
@@ -169,7 +170,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   const auto reference = samplewise_median(all);
   const double max_lag = config.align.max_lag_s / dt;
   std::vector<LagFit> fits(count);
-  in_two_halves((count + 1) / 2, [&](std::size_t from, std::size_t to) {
+  in_two_halves(config.helper_threads, (count + 1) / 2, [&](std::size_t from, std::size_t to) {
     detail::LagSearch lag_search(reference, samples);
     for (std::size_t pair = from; pair < to; ++pair) {
       const std::size_t k = 2 * pair;
@@ -204,7 +205,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   t.median_length = median_length;
   t.acc.assign(samples, 0.0);
   t.acc_sd.assign(samples, 0.0);
-  in_two_halves(samples, [&](std::size_t first, std::size_t last) {
+  in_two_halves(config.helper_threads, samples, [&](std::size_t first, std::size_t last) {
     for (std::size_t k : kept) for_shifted(k, first, last, [&](std::size_t s, double v) { t.acc[s] += v; });
     for (std::size_t s = first; s < last; ++s) t.acc[s] /= double(kept.size());
     if (kept.size() < 2) return;
@@ -450,7 +451,8 @@ TemplateResult run_channels(const acquisition::ChannelView& acc_channel, Referen
     return detail::reference_peaks_of(reference, fs, config.reference);
   };
   std::vector<std::size_t> peaks_found;
-  HelperTask reference_search([&] { peaks_found = find_peaks_of_reference(); });
+  HelperTask reference_search;
+  if (config.helper_threads) reference_search = HelperTask([&] { peaks_found = find_peaks_of_reference(); });
 
   auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
   static_assert(sample_clipped == 1, "acquisition marks a clipped sample with 1 (Acceleration::clipped)");
@@ -484,7 +486,8 @@ TemplateResult run_channels(const acquisition::ChannelView& acc_channel, Referen
     } catch (...) {
     }
   }
-  reference_search.get();
+  if (reference_search.valid()) reference_search.get();
+  else peaks_found = find_peaks_of_reference();  // here, its errors in the same order
   const std::vector<std::size_t> peaks = std::move(peaks_found);
   if (config.reference.kind == ReferenceKind::peaks)
     for (std::size_t k = 0; k < peaks.size(); ++k)

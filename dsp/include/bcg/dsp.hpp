@@ -88,6 +88,11 @@ struct PipelineConfig {
   /// Also return the kept, aligned waveforms (Template::waveforms), for
   /// figures; they cost cycle samples x kept beats of memory.
   bool keep_waveforms = false;
+  /// Run parts beside the calling thread (bcg/helper_task.hpp): the
+  /// reference search, halves of the beats. false: every step on the calling
+  /// thread, for a caller that runs many pipelines at once on threads of its
+  /// own. The results are the same, bit for bit.
+  bool helper_threads = true;
 };
 
 enum class BeatStatus { kept, too_short, too_long, missing, clipped, amplitude, low_correlation, large_lag };

@@ -394,6 +394,7 @@ def process(
     resample_irregular: bool = False,
     format: Optional[str] = None,
     waveforms: bool = False,
+    parallel: bool = True,
     **dsp: Any,
 ) -> Result:
     """The averaged BCG template of a recording, as ``bcg process`` makes it
@@ -434,6 +435,12 @@ def process(
     waveforms : bool
         Also keep every kept, aligned beat (``Result.waveforms``); :func:`fit`
         uses them for the spread of f_V and f_D, as ``bcg fit`` does.
+    parallel : bool
+        Run parts of the pipeline beside the calling thread (the reference
+        search, halves of the beats), as ``bcg process`` does: one call uses
+        up to about two cores. ``False``: every step on the calling thread,
+        for many recordings processed at once on threads of one's own (a
+        pool of one thread per core). The numbers are the same, bit for bit.
     **dsp
         Pipeline settings, as ``--set dsp.KEY=VALUE``: ``low_hz``,
         ``high_hz``, ``filter_order``, ``amplitude_rule``, ``drop_clipped``,
@@ -471,7 +478,7 @@ def process(
     def request(acc_name: str, reference_name: str) -> Any:
         return _bcg.pipeline_request(
             _optional_path(config, "config"), acc_name, reference_name, ref_kind or "", epoch, sets,
-            bool(waveforms), peak_times,
+            bool(waveforms), bool(parallel), peak_times,
         )
 
     if source is None:

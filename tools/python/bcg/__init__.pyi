@@ -82,6 +82,7 @@ def process(
     resample_irregular: bool = ...,
     format: Optional[str] = ...,
     waveforms: bool = ...,
+    parallel: bool = ...,
     **dsp: Any,
 ) -> Result: ...
 

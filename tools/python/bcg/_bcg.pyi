@@ -29,7 +29,7 @@ class _PipelineRequest: ...
 
 def pipeline_request(
     config: str, acc: str, ref: str, ref_kind: str, epoch_s: Optional[float], sets: list[str], keep_waveforms: bool,
-    peak_times_s: Optional[list[float]],
+    helper_threads: bool, peak_times_s: Optional[list[float]],
 ) -> _PipelineRequest: ...
 
 class _Result:

@@ -16,12 +16,13 @@ namespace {
 struct PipelineRequest {
   tools::PipelineOptions options;
   bool keep_waveforms = false;
+  bool helper_threads = true;  ///< PipelineConfig::helper_threads
   std::optional<std::vector<double>> peak_times_s;  ///< given as an array rather than a file
 };
 
 PipelineRequest pipeline_request(const std::string& config_file, const std::string& acc, const std::string& ref,
                                  const std::string& ref_kind, std::optional<double> epoch_s,
-                                 const std::vector<std::string>& sets, bool keep_waveforms,
+                                 const std::vector<std::string>& sets, bool keep_waveforms, bool helper_threads,
                                  std::optional<std::vector<double>> peak_times_s) {
   PipelineRequest r;
   r.options.config_file = config_file;
@@ -31,6 +32,7 @@ PipelineRequest pipeline_request(const std::string& config_file, const std::stri
   r.options.epoch_s = epoch_s;
   r.options.sets = sets;
   r.keep_waveforms = keep_waveforms;
+  r.helper_threads = helper_threads;
   r.peak_times_s = std::move(peak_times_s);
   return r;
 }
@@ -39,6 +41,7 @@ dsp::PipelineConfig pipeline_config(const PipelineRequest& request, tools::DspSe
   if (!request.peak_times_s) {
     auto config = request.options.pipeline_config(settings);
     config.keep_waveforms = request.keep_waveforms;
+    config.helper_threads = request.helper_threads;
     return config;
   }
   // Peak times given as an array: everything else as usual, then the times.
@@ -50,6 +53,7 @@ dsp::PipelineConfig pipeline_config(const PipelineRequest& request, tools::DspSe
   config.reference.peak_times_s = *request.peak_times_s;
   settings.peaks_file.clear();
   config.keep_waveforms = request.keep_waveforms;
+  config.helper_threads = request.helper_threads;
   return config;
 }
 
@@ -185,7 +189,8 @@ py::dict beats_dict(const std::vector<dsp::Beat>& beats) {
 void add_process(py::module_& m) {
   py::class_<PipelineRequest>(m, "_PipelineRequest");
   m.def("pipeline_request", &pipeline_request, py::arg("config"), py::arg("acc"), py::arg("ref"), py::arg("ref_kind"),
-        py::arg("epoch_s"), py::arg("sets"), py::arg("keep_waveforms"), py::arg("peak_times_s"),
+        py::arg("epoch_s"), py::arg("sets"), py::arg("keep_waveforms"), py::arg("helper_threads"),
+        py::arg("peak_times_s"),
         "The pipeline's options as bcg process takes them (empty text: not given).");
 
   py::class_<ResultHandle>(m, "_Result", "A processed recording (see bcg.Result).")

@@ -25,6 +25,13 @@ def test_a_path_gives_the_commands_files_bit_for_bit(sample, sample_cli):
             assert epoch is None
 
 
+def test_every_step_on_the_calling_thread_gives_the_same_files(sample, sample_cli):
+    result = bcg.process(sample, epoch_s=120, parallel=False)
+    assert_columns_equal(result.template, read_csv(sample_cli / "template.csv"))
+    assert_columns_equal(result.beats, read_csv(sample_cli / "beats.csv"))
+    assert result.summary == read_json(sample_cli / "summary.json")
+
+
 def test_settings_and_flags_as_the_command_takes_them(synth, tmp_path):
     out = tmp_path / "out"
     run_cli("process", synth["flac"], "--set", "dsp.low_hz=0.5", "--set", "dsp.amplitude_rule=false",

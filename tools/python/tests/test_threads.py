@@ -61,8 +61,14 @@ def assert_runs_at_once(call, other):
 @pytest.mark.timing
 @two_cores
 def test_two_threads_process_two_recordings_at_once(sample):
+    # One call alone already runs parts beside itself on the second core
+    # (about 38 ms of CPU in 21 ms on two cores), so two such calls at once
+    # cannot be faster than the cores allow, GIL or not; with every step on
+    # its calling thread (parallel=False, the way to process a cohort on a
+    # pool of threads), two at once take the time of one when the GIL is
+    # released, and twice that when it is not.
     first, second = bcg.read(sample), bcg.read(sample)
-    assert_runs_at_once(lambda: bcg.process(first), lambda: bcg.process(second))
+    assert_runs_at_once(lambda: bcg.process(first, parallel=False), lambda: bcg.process(second, parallel=False))
 
 
 @pytest.mark.timing
