@@ -59,11 +59,11 @@ void check_config(const PipelineConfig& config) {
 // a run makes five such calls, an epoch run or a benchmark many more. Each
 // half makes its own resampler or lag search, and each item (a pair of beats
 // there) is computed as it would be alone, so the results do not depend on
-// the split.
+// the split. Not `parallel`: both halves here, one after the other.
 template <class Work>
-void in_two_halves(std::size_t count, Work&& work) {
+void in_two_halves(bool parallel, std::size_t count, Work&& work) {
   constexpr std::size_t worth_a_thread = 32;
-  if (count < worth_a_thread) {
+  if (!parallel || count < worth_a_thread) {
     work(std::size_t{0}, count);
     return;
   }
@@ -110,7 +110,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
       const Beat& beat = beats[candidates[by_length[j]]];
       return filtered.subspan(beat.start, beat.end - beat.start);
     };
-    in_two_halves((count + 1) / 2, [&](std::size_t from, std::size_t to) {
+    in_two_halves(config.helper_threads, (count + 1) / 2, [&](std::size_t from, std::size_t to) {
       detail::TwoStepFourierResampler resampler(median_length, samples);
       for (std::size_t pair = from; pair < to; ++pair) {
         const std::size_t j = 2 * pair;
@@ -149,7 +149,8 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   auto samplewise_median = [&](const std::vector<std::size_t>& rows) {
     const std::size_t height = rows.size();
     std::vector<double> out(samples);
-    in_two_halves((samples + block - 1) / block, [&](std::size_t first_block, std::size_t end_block) {
+    const std::size_t blocks = (samples + block - 1) / block;
+    in_two_halves(config.helper_threads, blocks, [&](std::size_t first_block, std::size_t end_block) {
       std::vector<double> columns(block * height);
       // Each sample's median is close to the one before it: the guess.
       detail::MedianNear median_near;
@@ -169,7 +170,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   const auto reference = samplewise_median(all);
   const double max_lag = config.align.max_lag_s / dt;
   std::vector<LagFit> fits(count);
-  in_two_halves((count + 1) / 2, [&](std::size_t from, std::size_t to) {
+  in_two_halves(config.helper_threads, (count + 1) / 2, [&](std::size_t from, std::size_t to) {
     detail::LagSearch lag_search(reference, samples);
     for (std::size_t pair = from; pair < to; ++pair) {
       const std::size_t k = 2 * pair;
@@ -204,7 +205,7 @@ std::optional<Template> average(std::span<const double> filtered, std::vector<Be
   t.median_length = median_length;
   t.acc.assign(samples, 0.0);
   t.acc_sd.assign(samples, 0.0);
-  in_two_halves(samples, [&](std::size_t first, std::size_t last) {
+  in_two_halves(config.helper_threads, samples, [&](std::size_t first, std::size_t last) {
     for (std::size_t k : kept) for_shifted(k, first, last, [&](std::size_t s, double v) { t.acc[s] += v; });
     for (std::size_t s = first; s < last; ++s) t.acc[s] /= double(kept.size());
     if (kept.size() < 2) return;
@@ -411,33 +412,37 @@ std::vector<std::size_t> reference_peaks(std::span<const double> reference, doub
   return detail::reference_peaks_of(reference, fs_hz, config);
 }
 
-TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config) {
-  check_config(config);
-  const std::string source = recording.source.filename().string();
-  const auto& acc_channel = recording.channel(config.acc_channel);
-  const std::string acc_where = source + ": channel '" + acc_channel.name + "'";
+namespace {
+
+// The pipeline on the acceleration and the reference (found by
+// reference_lookup(), on the reference search's thread); `source` names them
+// in errors.
+template <class ReferenceLookup>
+TemplateResult run_channels(const acquisition::ChannelView& acc_channel, ReferenceLookup&& reference_lookup,
+                            const PipelineConfig& config, const std::string& source) {
+  const std::string prefix = source.empty() ? std::string() : source + ": ";
+  const std::string acc_where = prefix + "channel '" + std::string(acc_channel.name) + "'";
   const double fs = acc_channel.rate_hz;
   if (!(fs > 0)) fail_data(acc_where, format("a rate of %g Hz", fs), "a positive sample rate");
-
   // The reference peaks need nothing of the acceleration: they are found on a
   // second thread while the acceleration is calibrated and filtered. Errors
   // are reported in the order the steps had one after the other: the
   // acceleration's checks, then the reference's, then the acceleration's filter.
   auto find_peaks_of_reference = [&]() -> std::vector<std::size_t> {
     if (config.reference.kind == ReferenceKind::peaks) return reference_peaks({}, fs, config.reference);
-    const auto& ref_channel = recording.channel(config.reference_channel);
-    const std::string ref_where = source + ": channel '" + ref_channel.name + "'";
+    const acquisition::ChannelView ref_channel = reference_lookup();
+    const std::string ref_where = prefix + "channel '" + std::string(ref_channel.name) + "'";
     if (std::abs(ref_channel.rate_hz - fs) > 1e-9 * fs || ref_channel.samples.size() != acc_channel.samples.size())
       fail_data(ref_where, format("%g Hz", ref_channel.rate_hz) + ", " + std::to_string(ref_channel.samples.size()) +
                                " samples",
-                "the rate and length of '" + acc_channel.name + "' (" + format("%g Hz", fs) + ", " +
+                "the rate and length of '" + std::string(acc_channel.name) + "' (" + format("%g Hz", fs) + ", " +
                     std::to_string(acc_channel.samples.size()) + " samples)");
     // The channel itself unless it has gaps to fill: the detector band-passes
     // it into the one copy it needs.
     std::span<const double> reference = ref_channel.samples;
     LargeVector<double> filled;
     if (std::any_of(reference.begin(), reference.end(), [](double v) { return !std::isfinite(v); })) {
-      filled = ref_channel.samples;
+      filled.assign(ref_channel.samples.begin(), ref_channel.samples.end());
       std::vector<std::uint8_t> gaps;
       fill_gaps(filled, gaps, ref_where);
       reference = filled;
@@ -446,7 +451,8 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
     return detail::reference_peaks_of(reference, fs, config.reference);
   };
   std::vector<std::size_t> peaks_found;
-  HelperTask reference_search([&] { peaks_found = find_peaks_of_reference(); });
+  HelperTask reference_search;
+  if (config.helper_threads) reference_search = HelperTask([&] { peaks_found = find_peaks_of_reference(); });
 
   auto acc = acquisition::to_acceleration(acc_channel, config.calibration);
   static_assert(sample_clipped == 1, "acquisition marks a clipped sample with 1 (Acceleration::clipped)");
@@ -480,7 +486,8 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
     } catch (...) {
     }
   }
-  reference_search.get();
+  if (reference_search.valid()) reference_search.get();
+  else peaks_found = find_peaks_of_reference();  // here, its errors in the same order
   const std::vector<std::size_t> peaks = std::move(peaks_found);
   if (config.reference.kind == ReferenceKind::peaks)
     for (std::size_t k = 0; k < peaks.size(); ++k)
@@ -492,6 +499,23 @@ TemplateResult run(const acquisition::Recording& recording, const PipelineConfig
   result.unit = acc.unit;
   result.calibrated = acc.calibrated;
   return result;
+}
+
+}  // namespace
+
+TemplateResult run(const acquisition::Recording& recording, const PipelineConfig& config) {
+  check_config(config);
+  const auto acc = acquisition::view_of(recording.channel(config.acc_channel));
+  // The reference channel is looked up on the search's thread, as it was
+  // when it was found there: its error comes after the acceleration's checks.
+  return run_channels(acc, [&] { return acquisition::view_of(recording.channel(config.reference_channel)); },
+                      config, recording.source.filename().string());
+}
+
+TemplateResult run(const acquisition::ChannelView& acc, const acquisition::ChannelView& reference,
+                   const PipelineConfig& config, std::string_view source) {
+  check_config(config);
+  return run_channels(acc, [&] { return reference; }, config, std::string(source));
 }
 
 }  // namespace bcg::dsp
