@@ -3,14 +3,78 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include "bcg/acquisition.hpp"
 #include "bcg/error.hpp"
+#include "dsp_config.hpp"
 #include "model_options.hpp"
 
 namespace bcg::tools {
+namespace {
+
+nlohmann::json read_json(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object()) fail_data(path.string(), "no JSON object", "a summary.json of bcg process");
+  return j;
+}
+
+}  // namespace
+
+double checked_mass(double mass_kg) {
+  if (!(mass_kg >= 20.0 && mass_kg <= 300.0))
+    fail_usage("--mass-kg", std::to_string(mass_kg), "a body mass of 20 to 300 kg");
+  return mass_kg;
+}
+
+compare::FitTarget fit_target_from_template(const std::filesystem::path& csv, std::optional<double> mass_kg,
+                                            std::vector<std::string> signals) {
+  const auto dir = csv.parent_path();
+  dsp::PipelineConfig pipeline;
+  if (std::filesystem::exists(dir / "config.toml")) DspSettings{}.load_file(dir / "config.toml", pipeline);
+  const auto summary_path = dir / "summary.json";
+  if (!std::filesystem::exists(summary_path))
+    fail_data(csv.string(), "no summary.json beside it", "the folder bcg process wrote (its heart rate and beats)");
+  const auto summary = read_json(summary_path);
+  if (!summary.contains("median_beat_s") || !summary["median_beat_s"].is_number() || !summary.contains("template") ||
+      !summary["template"].contains("waveforms") || !summary["template"]["waveforms"].is_number_unsigned())
+    fail_data(summary_path.string(), "no median_beat_s or template.waveforms", "a summary.json written by bcg process");
+  acquisition::ReadOptions options;
+  options.format = "csv";
+  const auto table = acquisition::read(csv, options);
+  auto column = [&](std::initializer_list<const char*> names) -> std::vector<double> {
+    for (const char* name : names)
+      for (const auto& c : table.channels)
+        if (c.name == name) return {c.samples.begin(), c.samples.end()};
+    fail_data(csv.string(), "no column " + std::string(*names.begin()),
+              "a template.csv of bcg process (t_s,acc_m_s2,acc_sd_m_s2,vel_m_s,disp_m)");
+  };
+  const bool shape_only = std::any_of(table.channels.begin(), table.channels.end(),
+                                      [](const auto& c) { return c.name == "acc_raw"; });
+  const auto acc = column({"acc_m_s2", "acc_raw"});
+  const auto sd = column({"acc_sd_m_s2", "acc_sd_raw"});
+  const auto vel = column({"vel_m_s", "vel_raw_s"});
+  const auto disp = column({"disp_m", "disp_raw_s2"});
+  for (const auto* series : {&acc, &sd, &vel, &disp})
+    for (double v : *series)
+      if (!std::isfinite(v)) fail_data(csv.string(), "a sample that is not a finite number", "a template.csv of bcg process");
+  const compare::Cycle si{1.0 / table.channels.front().rate_hz, acc, vel, disp};
+  const double mass = shape_only ? 0.0
+                      : mass_kg ? checked_mass(*mass_kg)
+                                     : (fail_usage("--mass-kg", "no subject mass for a template in m/s^2",
+                                                   "--mass-kg M (f_A = M a)"),
+                                        0.0);
+  return compare::fit_target(si, sd, summary["template"]["waveforms"].get<std::size_t>(),
+                             summary["median_beat_s"].get<double>(), mass, shape_only, std::move(signals),
+                             pipeline.bandpass);
+}
+
 namespace {
 
 double parse_bound(const std::string& text, const std::string& where) {

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,16 @@ std::vector<compare::FittedParameterSpec> fit_parameter_specs(const std::string&
 compare::FitConfig fit_config(const std::string& names_option, const std::string& names,
                               const std::vector<std::string>& bounds, std::size_t starts,
                               std::size_t max_iterations, std::size_t threads);
+
+/// A body mass of 20 to 300 kg, else a usage Error naming --mass-kg.
+double checked_mass(double mass_kg);
+
+/// The fit's target from a template.csv of `bcg process` and the
+/// summary.json (heart period, beats) and config.toml (band-pass) beside it.
+/// A template in m/s^2 needs `mass_kg`; one in the sensor's units is fitted
+/// by shape. Throws a bad-data Error naming the file for any other layout.
+compare::FitTarget fit_target_from_template(const std::filesystem::path& template_csv, std::optional<double> mass_kg,
+                                            std::vector<std::string> signals);
 
 /// DIR/fit.json (compare::fit_json) and DIR/fit_cycles.csv: per sample of the
 /// measured cycle, f_A, f_V and f_D measured, fitted and at the given values.

@@ -712,7 +712,7 @@ class FitResult(dict):
 
 
 def fit(
-    result: Result,
+    result: Union[Result, PathLike],
     *,
     params: Union[str, Sequence[str]],
     bounds: Optional[Mapping[str, tuple]] = None,
@@ -733,10 +733,12 @@ def fit(
 
     Parameters
     ----------
-    result : Result
+    result : Result or path
         A processed recording (``process(..., waveforms=True)`` for the
         spread of f_V and f_D that ``signals="fA,fV,fD"`` weighs with, as
-        ``bcg fit RECORDING``; without them it is scaled from f_A's).
+        ``bcg fit RECORDING``; without them it is scaled from f_A's), or a
+        template.csv of ``bcg process`` with its summary.json beside it, as
+        ``bcg fit --template`` (a template in m/s^2 needs ``mass_kg``).
     params : list of str or str
         The parameters to fit, e.g. ``["qL", "ELS", "ELD"]``.
     bounds : dict, optional
@@ -757,12 +759,13 @@ def fit(
     FitResult
         fit.json's dict, with the fitted model's run as ``.simulation``.
     """
-    if not isinstance(result, Result):
-        raise _refuse("result", "a " + type(result).__name__, "a bcg.Result from bcg.process")
+    is_path = isinstance(result, (str, os.PathLike))
+    if not isinstance(result, Result) and not is_path:
+        raise _refuse("result", "a " + type(result).__name__, "a bcg.Result from bcg.process, or a template.csv path")
     options = _model_options(circuit, parameters, preset, start)
     bounded = [(str(name), float(lo), float(hi)) for name, (lo, hi) in (bounds or {}).items()]
-    found, fitted = _bcg.fit(
-        result._handle,
+    found, fitted = (_bcg.fit_template if is_path else _bcg.fit)(
+        os.fspath(result) if is_path else result._handle,
         _names(params, "params"),
         bounded,
         None if mass_kg is None else float(mass_kg),

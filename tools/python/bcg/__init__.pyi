@@ -129,7 +129,7 @@ class FitResult(dict[str, Any]):
     simulation: Simulation
 
 def fit(
-    result: Result,
+    result: Union[Result, PathLike],
     *,
     params: Union[str, Sequence[str]],
     bounds: Optional[Mapping[str, tuple[float, float]]] = ...,

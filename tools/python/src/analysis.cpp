@@ -10,6 +10,7 @@
 #include "bcg/helper_task.hpp"
 #include "comparison.hpp"
 #include "convert.hpp"
+#include "fit_outputs.hpp"
 #include "handles.hpp"
 #include "parallel.hpp"
 #include "study.hpp"
@@ -82,11 +83,13 @@ ComparisonOut compare_template(const std::filesystem::path& template_csv, const 
   return comparison_out(comparison);
 }
 
-std::tuple<py::object, SimulationHandle> fit(const ResultHandle& h, const std::vector<std::string>& names,
-                                             const std::vector<std::tuple<std::string, double, double>>& bounds,
-                                             std::optional<double> mass_kg, const std::vector<std::string>& signals,
-                                             std::size_t starts, std::size_t max_iterations, std::size_t threads,
-                                             const tools::ModelOptions& model) {
+// bcg fit of `target_of()`'s target: the config from the arguments, then the
+// fit and the fitted model's run, all without the GIL.
+template <class TargetOf>
+std::tuple<py::object, SimulationHandle> fit_with(TargetOf target_of, const std::vector<std::string>& names,
+                                                  const std::vector<std::tuple<std::string, double, double>>& bounds,
+                                                  std::size_t starts, std::size_t max_iterations, std::size_t threads,
+                                                  const tools::ModelOptions& model) {
   std::string fit_json;
   SimulationHandle fitted;
   {
@@ -109,9 +112,7 @@ std::tuple<py::object, SimulationHandle> fit(const ResultHandle& h, const std::v
     config.threads = threads;
     fitted.circuit = model.circuit();
     const auto parameters = model.parameters(fitted.circuit);
-    // As `bcg fit RECORDING`: the mass only for a calibrated template.
-    const double mass = h.result.calibrated ? subject_mass(mass_kg, h.subject_mass_kg) : 0.0;
-    const auto target = compare::fit_target(h.result, mass, signals, h.config.bandpass);
+    const compare::FitTarget target = target_of();
     const auto result = compare::fit(fitted.circuit, parameters, target, config);
     fit_json = compare::fit_json(result);
     // The fitted model as bcg fit runs it for its simulation.csv and metrics.json.
@@ -119,6 +120,32 @@ std::tuple<py::object, SimulationHandle> fit(const ResultHandle& h, const std::v
     fitted.simulation = model::simulate(fitted.circuit, fitted.parameters, fitted.config);
   }
   return {to_python(nlohmann::json::parse(fit_json)), std::move(fitted)};
+}
+
+std::tuple<py::object, SimulationHandle> fit(const ResultHandle& h, const std::vector<std::string>& names,
+                                             const std::vector<std::tuple<std::string, double, double>>& bounds,
+                                             std::optional<double> mass_kg, const std::vector<std::string>& signals,
+                                             std::size_t starts, std::size_t max_iterations, std::size_t threads,
+                                             const tools::ModelOptions& model) {
+  return fit_with(
+      [&] {
+        // As `bcg fit RECORDING`: the mass only for a calibrated template.
+        const double mass = h.result.calibrated ? subject_mass(mass_kg, h.subject_mass_kg) : 0.0;
+        return compare::fit_target(h.result, mass, signals, h.config.bandpass);
+      },
+      names, bounds, starts, max_iterations, threads, model);
+}
+
+// As `bcg fit --template DIR/template.csv`.
+std::tuple<py::object, SimulationHandle> fit_template(const std::string& template_csv,
+                                                      const std::vector<std::string>& names,
+                                                      const std::vector<std::tuple<std::string, double, double>>& bounds,
+                                                      std::optional<double> mass_kg,
+                                                      const std::vector<std::string>& signals, std::size_t starts,
+                                                      std::size_t max_iterations, std::size_t threads,
+                                                      const tools::ModelOptions& model) {
+  return fit_with([&] { return tools::fit_target_from_template(template_csv, mass_kg, signals); }, names, bounds,
+                  starts, max_iterations, threads, model);
 }
 
 py::dict runs_dict(const tools::Study& study, const tools::StudyDesign& design,
@@ -205,6 +232,9 @@ void add_analysis(py::module_& m) {
   m.def("fit", &fit, py::arg("result"), py::arg("params"), py::arg("bounds"), py::arg("mass_kg"), py::arg("signals"),
         py::arg("starts"), py::arg("max_iterations"), py::arg("threads"), py::arg("model"),
         "bcg fit on a processed recording (see bcg.fit).");
+  m.def("fit_template", &fit_template, py::arg("template_csv"), py::arg("params"), py::arg("bounds"),
+        py::arg("mass_kg"), py::arg("signals"), py::arg("starts"), py::arg("max_iterations"), py::arg("threads"),
+        py::arg("model"), "bcg fit --template on a template.csv of bcg process (see bcg.fit).");
   py::class_<tools::StudyRequest>(m, "_StudyRequest");
   m.def("study_request", &study_request, py::arg("model"), py::arg("method"), py::arg("params"), py::arg("range_pct"),
         py::arg("bounds"), py::arg("samples"), py::arg("trajectories"), py::arg("levels"), py::arg("seed"),

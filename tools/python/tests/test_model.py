@@ -82,3 +82,16 @@ def test_fit_gives_fit_json(synth, tmp_path):
     fitted = bcg.fit(result, params=["qL"], starts=2, threads=2)
     assert fitted == read_json(out / "fit.json")
     assert fitted.simulation.metrics == read_json(out / "metrics.json")
+
+
+def test_fit_of_a_template_file_gives_the_command_s_fit_json(synth, tmp_path):
+    processed, out = tmp_path / "processed", tmp_path / "fit"
+    run_cli("process", synth["flac"], "--out", processed)
+    template = processed / "template.csv"
+    run_cli("fit", "--template", template, "--mass-kg", 78, "--params", "qL", "--starts", 2, "--threads", 2, "--out", out)
+    fitted = bcg.fit(template, params=["qL"], mass_kg=78, starts=2, threads=2)
+    assert fitted == read_json(out / "fit.json")
+    assert fitted.simulation.metrics == read_json(out / "metrics.json")
+    with pytest.raises(bcg.Error) as refused:
+        bcg.fit(template, params=["qL"], starts=2)  # m/s^2 without a mass
+    assert refused.value.where == "--mass-kg"
