@@ -15,11 +15,11 @@
 // and the circular shift between the two is a nuisance parameter fitted with
 // the others (as is the amplitude when the template is in unknown units).
 // Each sample is weighted by the template's standard error there (its SD over
-// the beats kept / sqrt(beats kept)). The minimiser is Ceres Solver's bounded
+// the beats kept / sqrt(beats kept)). The minimiser is Ceres Solver's
 // Levenberg-Marquardt, in log coordinates for a parameter whose bounds are
-// positive, with forward-difference derivatives, from several starts (the
-// user's values, then a Sobol design over the bounds) run in parallel; the
-// best optimum wins.
+// positive, mapped smoothly onto the bounds, with forward-difference
+// derivatives, from several starts (the user's values, then a Sobol design
+// over the bounds) run in parallel; the best optimum wins.
 //
 // Intervals are Gauss-Newton's: the covariance (J^T J)^-1 at the optimum
 // scaled by the residual variance, and inflated by n / n_eff because
@@ -28,7 +28,9 @@
 // A parameter whose interval reaches a bound or spans more than a factor of
 // 1.5 either way, or whose correlation with another exceeds 0.95 in
 // magnitude, or that the data do not move at all, is not identifiable: the
-// fit says so rather than give a confident number.
+// fit says so rather than give a confident number. The hemodynamics'
+// intervals come from parameter draws of that distribution run through the
+// model.
 #pragma once
 
 #include <cstddef>
