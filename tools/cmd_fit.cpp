@@ -2,11 +2,7 @@
 // that explain a measured BCG template, with their intervals, and the
 // hemodynamics that follow (compare/fit.hpp says how).
 #include <cstdio>
-#include <fstream>
 #include <memory>
-#include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "bcg/compare/fit.hpp"
 #include "bcg/compare/sources.hpp"
@@ -33,13 +29,6 @@ struct FitArgs {
   std::string out;
   bool force = false;
 };
-
-std::string file_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream all;
-  all << in.rdbuf();
-  return all.str();
-}
 
 void print_fit(const compare::FitResult& fit) {
   for (const auto& p : fit.parameters)
@@ -93,7 +82,7 @@ void run_fit(FitArgs args) {
     target = fit_target_from_template(args.template_csv, args.mass_kg, signals);
     const auto dir = std::filesystem::path(args.template_csv).parent_path();
     for (const char* name : {"config.toml", "summary.json"})
-      if (std::filesystem::exists(dir / name)) write_text_file(out.path() / name, file_text(dir / name));
+      if (std::filesystem::exists(dir / name)) write_text_file(out.path() / name, read_text_file(dir / name));
   }
 
   const auto fit = compare::fit(circuit, parameters, target, config);

@@ -2,10 +2,8 @@
 // the model-versus-measurement report with every file behind it; with --fit,
 // also the model fitted to the template (as bcg fit does it).
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <optional>
-#include <sstream>
 
 #include "bcg/compare/report.hpp"
 #include "bcg/compare/sources.hpp"
@@ -36,13 +34,6 @@ struct ReportArgs {
   std::string out;
   bool force = false;
 };
-
-std::string file_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream all;
-  all << in.rdbuf();
-  return all.str();
-}
 
 double subject_mass(const ReportArgs& args, const acquisition::Recording& recording) {
   if (args.mass_kg) return *args.mass_kg;
@@ -141,7 +132,7 @@ void run_report(ReportArgs args) {
   in.simulation = &*side.simulation;
   in.comparison = &comparison;
   in.provenance = {BCG_VERSION, command_line(), recording.sha256,
-                   settings.to_toml(config) + "\n" + file_text(out.path() / "parameters.toml")};
+                   settings.to_toml(config) + "\n" + read_text_file(out.path() / "parameters.toml")};
   compare::FitReport fit_report;
   if (fit) {
     fit_report = {&fit->target, &fit->result, &fit->fitted, &fit->initial};

@@ -58,5 +58,7 @@ void write_parameters_toml(const std::filesystem::path& path, const model::Circu
 std::vector<double> filtered_last_cycle_fA(const model::Simulation& sim);
 
 void write_text_file(const std::filesystem::path& path, const std::string& text);
+/// The whole file, as bytes (empty when it cannot be opened).
+std::string read_text_file(const std::filesystem::path& path);
 
 }  // namespace bcg::tools

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bcg/error.hpp"
+#include "correlation.hpp"
 
 namespace bcg::compare {
 namespace {
@@ -22,15 +23,10 @@ double mean_of(std::span<const double> x) {
   return std::accumulate(x.begin(), x.end(), 0.0) / double(x.size());
 }
 
+// A signal that does not vary correlates 0 in comparison.json.
 double pearson(std::span<const double> a, std::span<const double> b) {
-  const double ma = mean_of(a), mb = mean_of(b);
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return (saa > 0 && sbb > 0) ? sab / std::sqrt(saa * sbb) : 0.0;
+  const double r = detail::pearson(a, b);
+  return std::isnan(r) ? 0.0 : r;
 }
 
 // x shifted circularly later by k samples: y[i] = x[i - k].

@@ -21,6 +21,7 @@
 #include "bcg/dsp/filter.hpp"
 #include "bcg/dsp/waveforms.hpp"
 #include "bcg/error.hpp"
+#include "correlation.hpp"
 
 namespace bcg::compare {
 namespace {
@@ -67,15 +68,13 @@ void check_signals(const std::vector<std::string>& signals) {
   }
 }
 
-FitTarget make_target(Cycle measured, std::vector<double> fA_se, std::vector<double> fV_se,
-                      std::vector<double> fD_se, std::size_t beats, double heart_period_s, bool shape_only,
-                      std::vector<std::string> signals, const dsp::BandpassConfig& band) {
+// f_V's and f_D's standard errors are the caller's to add.
+FitTarget make_target(Cycle measured, std::vector<double> fA_se, std::size_t beats, double heart_period_s,
+                      bool shape_only, std::vector<std::string> signals, const dsp::BandpassConfig& band) {
   check_signals(signals);
   FitTarget t;
   t.measured = std::move(measured);
   t.fA_se = std::move(fA_se);
-  t.fV_se = std::move(fV_se);
-  t.fD_se = std::move(fD_se);
   t.signals = std::move(signals);
   t.beats = beats;
   t.heart_period_s = heart_period_s;
@@ -110,7 +109,7 @@ FitTarget fit_target(const dsp::TemplateResult& result, double mass_kg, std::vec
     for (auto& s : sd) s *= scale;
     return standard_error(std::move(sd), tpl.count);
   };
-  auto target = make_target(std::move(measured), scaled_sd(tpl.acc_sd), {}, {}, tpl.count, result.median_beat_s,
+  auto target = make_target(std::move(measured), scaled_sd(tpl.acc_sd), tpl.count, result.median_beat_s,
                             shape_only, std::move(signals), band);
   if (tpl.waveforms.size() >= 2) {
     // f_V and f_D of each kept beat, integrated as the template is (integration is linear).
@@ -139,7 +138,7 @@ FitTarget fit_target(const Cycle& measured_si, const std::vector<double>& acc_sd
   std::vector<double> sd = acc_sd;
   for (auto& s : sd) s *= scale;
   auto fA_se = sd.empty() ? std::vector<double>{} : standard_error(sd, beats);
-  auto target = make_target(std::move(measured), fA_se, {}, {}, beats, heart_period_s, shape_only,
+  auto target = make_target(std::move(measured), fA_se, beats, heart_period_s, shape_only,
                             std::move(signals), band);
   carry_fA_error(target);
   return target;
@@ -318,8 +317,6 @@ class Objective final : public ceres::CostFunction {
     return true;
   }
 
-  const std::vector<std::size_t>& free() const { return free_; }
-
  private:
   const ModelRun* cached(const std::vector<double>& u) const {
     if (!cache_u_.empty() && cache_u_ == u) return cache_run_ ? &*cache_run_ : nullptr;
@@ -475,18 +472,6 @@ HemodynamicIntervals intervals_from(const std::array<double, 15>& low, const std
   h.aortic_diastolic = i[13];
   h.aortic_mean = i[14];
   return h;
-}
-
-double pearson(const std::vector<double>& a, const std::vector<double>& b) {
-  const double n = double(a.size());
-  const double ma = std::accumulate(a.begin(), a.end(), 0.0) / n, mb = std::accumulate(b.begin(), b.end(), 0.0) / n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : kNaN;
 }
 
 // f_A, f_V and f_D of the model with `p`, band-limited, on the measured grid,
@@ -815,7 +800,7 @@ FitResult fit(const model::Circuit& circuit, const model::Parameters& parameters
 
   // ---- Quality and the cycles behind it ----
   result.fitted_cycle = cycle_on_measured_grid(pb, result.fitted, shift, amplitude);
-  result.fA_correlation = pearson(target.measured.fA_dyne, result.fitted_cycle.fA_dyne);
+  result.fA_correlation = detail::pearson(target.measured.fA_dyne, result.fitted_cycle.fA_dyne);
   double squares = 0;
   for (std::size_t i = 0; i < n; ++i) squares += std::pow(target.measured.fA_dyne[i] - result.fitted_cycle.fA_dyne[i], 2);
   result.rmse = std::sqrt(squares / double(n));
