@@ -86,6 +86,9 @@ set_target_properties(edflib::edflib PROPERTIES
 # Model calibration: Ceres Solver's bounded Levenberg-Marquardt (libceres-dev).
 find_package(Ceres 2.1 REQUIRED)
 
+# Studies (bcg batch): one SQLite database per study (libsqlite3-dev).
+find_package(SQLite3 3.31 REQUIRED)
+
 # MPI is optional: with it, `mpirun -np N bcg sensitivity` splits a study over ranks.
 find_package(MPI COMPONENTS CXX)
 

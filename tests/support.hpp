@@ -44,4 +44,11 @@ struct RunResult {
 /// Runs build/bin/bcg with `args` (no shell), capturing stdout and stderr.
 RunResult run_bcg(const std::vector<std::string>& args);
 
+/// The program's full path when it is on PATH.
+std::optional<std::string> on_path(const std::string& program);
+
+/// Runs `args` (args[0] a full path; no shell) with stdout and stderr into
+/// `log`; its exit code, -1 when it did not exit.
+int run_program(const std::vector<std::string>& args, const std::filesystem::path& log);
+
 }  // namespace bcg::test

@@ -23,7 +23,9 @@ extern char** environ;
 
 namespace {
 
+using bcg::test::on_path;
 using bcg::test::read_text;
+using bcg::test::run_program;
 using bcg::test::run_bcg;
 using bcg::test::ScratchDir;
 using bcg::test::write_text;
@@ -123,30 +125,6 @@ TEST(SensitivityCli, OneAndTwoThreadsGiveTheSameIndicesBitForBit) {
   const auto j = indices(dir / "one");
   EXPECT_EQ(j["method"], "sobol");
   EXPECT_EQ(j["features"]["LV_EF_percent"]["blocks_used"], 8);
-}
-
-std::optional<std::string> on_path(const std::string& program) {
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path ? path : "");
-  for (std::string d; std::getline(dirs, d, ':');)
-    if (!d.empty() && ::access((fs::path(d) / program).c_str(), X_OK) == 0) return (fs::path(d) / program).string();
-  return std::nullopt;
-}
-
-int run_program(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> storage = args;
-  std::vector<char*> argv;
-  for (auto& a : storage) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = 0;
-  int status = -1;
-  if (posix_spawn(&pid, storage[0].c_str(), &actions, nullptr, argv.data(), environ) == 0) waitpid(pid, &status, 0);
-  posix_spawn_file_actions_destroy(&actions);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 TEST(SensitivityCli, TwoMpiRanksGiveTheSingleProcessIndices) {

@@ -3,13 +3,13 @@ file(GLOB BCG_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # a comparison and a fit leave, which the fuzz harnesses, the regression replay, the
 # study benchmark and the Python module use too: compiled once, here.
 set(BCG_TOOL_PARTS dsp_config.cpp model_options.cpp recording_options.cpp study.cpp interrupt.cpp parallel.cpp
-  process_run.cpp reference_file.cpp comparison.cpp fit_outputs.cpp)
+  process_run.cpp reference_file.cpp comparison.cpp fit_outputs.cpp manifest.cpp study_db.cpp batch_run.cpp)
 list(TRANSFORM BCG_TOOL_PARTS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 list(REMOVE_ITEM BCG_TOOL_SOURCES ${BCG_TOOL_PARTS})
 add_library(bcg_tool_parts STATIC ${BCG_TOOL_PARTS})
 target_include_directories(bcg_tool_parts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bcg_tool_parts PUBLIC bcg_acquisition bcg_dsp bcg_model bcg_compare
-  CLI11::CLI11 nlohmann_json::nlohmann_json bcg_toml)
+  CLI11::CLI11 nlohmann_json::nlohmann_json bcg_toml SQLite::SQLite3)
 target_compile_definitions(bcg_tool_parts PUBLIC BCG_VERSION="${PROJECT_VERSION}")
 add_executable(bcg ${BCG_TOOL_SOURCES})
 target_link_libraries(bcg PRIVATE bcg_tool_parts)

@@ -60,7 +60,7 @@ const BcgMpiTransport& mpi() {
 constexpr int results_tag = 1;  // worker -> rank 0: finished runs, and how many more it wants
 constexpr int work_tag = 2;     // rank 0 -> worker: run numbers (none: stop)
 
-// Results as bytes: wanted, count, then per run its number, ok, features, reason.
+// Results as bytes: wanted, count, then per run its number, ok, features, reason, payload.
 class Packer {
  public:
   template <class T>
@@ -73,8 +73,12 @@ class Packer {
     put<std::uint8_t>(r.ok ? 1 : 0);
     put<std::uint64_t>(r.features.size());
     for (double f : r.features) put(f);
-    put<std::uint64_t>(r.reason.size());
-    bytes.insert(bytes.end(), r.reason.begin(), r.reason.end());
+    put_text(r.reason);
+    put_text(r.payload);
+  }
+  void put_text(const std::string& text) {
+    put<std::uint64_t>(text.size());
+    bytes.insert(bytes.end(), text.begin(), text.end());
   }
   std::vector<char> bytes;
 };
@@ -96,11 +100,16 @@ class Unpacker {
     r.ok = get<std::uint8_t>() != 0;
     r.features.resize(get<std::uint64_t>());
     for (auto& f : r.features) f = get<double>();
-    const auto length = get<std::uint64_t>();
-    if (at_ + length > bytes_.size()) fail_data("MPI", "a message cut short", "a whole batch of results");
-    r.reason.assign(bytes_.data() + at_, length);
-    at_ += length;
+    r.reason = get_text();
+    r.payload = get_text();
     return r;
+  }
+  std::string get_text() {
+    const auto length = get<std::uint64_t>();
+    if (length > bytes_.size() - at_) fail_data("MPI", "a message cut short", "a whole batch of results");
+    std::string text(bytes_.data() + at_, length);
+    at_ += length;
+    return text;
   }
 
  private:

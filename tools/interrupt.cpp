@@ -20,7 +20,17 @@ std::set<std::filesystem::path>& registry() {
   return dirs;
 }
 
+std::string& interrupt_message() {
+  static std::string message = "bcg: interrupted; unfinished output removed\n";
+  return message;
+}
+
 }  // namespace
+
+void set_interrupt_message(std::string message) {
+  std::lock_guard lock(registry_mutex());
+  interrupt_message() = std::move(message) + "\n";
+}
 
 void remove_on_interrupt(const std::filesystem::path& dir) {
   std::lock_guard lock(registry_mutex());
@@ -41,6 +51,11 @@ void finish_uninterrupted(const std::filesystem::path& dir, const std::function<
   critical();
 }
 
+void run_uninterrupted(const std::function<void()>& critical) {
+  std::lock_guard lock(registry_mutex());
+  critical();
+}
+
 void install_interrupt_cleanup() {
   sigset_t signals;
   sigemptyset(&signals);
@@ -58,10 +73,10 @@ void install_interrupt_cleanup() {
         std::filesystem::remove_all(dir, ec);
         if (ec) std::filesystem::remove_all(dir, ec);  // files created meanwhile
       }
+      const std::string& message = interrupt_message();
+      [[maybe_unused]] auto written = ::write(2, message.data(), message.size());
+      ::_exit(128 + received);
     }
-    const char message[] = "bcg: interrupted; unfinished output removed\n";
-    [[maybe_unused]] auto written = ::write(2, message, sizeof message - 1);
-    ::_exit(128 + received);
   }).detach();
 }
 

@@ -108,9 +108,9 @@ RunResult evaluate_run(const Study& study, std::span<const double> values) {
     study.circuit.validate(p);
     model::SimulationConfig config = study.simulation;
     config.keep_only_last_cycle = true;  // the features are the last cycle's
-    return {true, simulation_features(model::simulate(study.circuit, p, config)), {}};
+    return {true, simulation_features(model::simulate(study.circuit, p, config)), {}, {}};
   } catch (const std::exception& e) {
-    return {false, {}, e.what()};
+    return {false, {}, e.what(), {}};
   }
 }
 

@@ -97,6 +97,7 @@ struct RunResult {
   bool ok = false;
   std::vector<double> features;  ///< feature_names() order; empty when failed
   std::string reason;            ///< why it failed
+  std::string payload;           ///< bytes a caller attaches to a run (bcg batch: a recording's rows), carried as they are
 };
 
 /// One model run at these values of the varied parameters. A failure

@@ -41,6 +41,13 @@ std::string file_sha256(const std::filesystem::path& path) {
   return hex_digest(context);
 }
 
+std::string text_sha256(std::string_view text) {
+  sha256_ctx context;
+  sha256_init(&context);
+  sha256_update(&context, text.size(), reinterpret_cast<const std::uint8_t*>(text.data()));
+  return hex_digest(context);
+}
+
 std::string detail::following_sha256(LoadProgress& progress) {
   sha256_ctx context;
   sha256_init(&context);

@@ -216,6 +216,8 @@ double clipped_fraction(const Channel& channel);
 
 /// The SHA-256 of a file's bytes, as 64 lowercase hex digits (provenance).
 std::string file_sha256(const std::filesystem::path& path);
+/// The same of bytes in memory (a configuration's text, for instance).
+std::string text_sha256(std::string_view text);
 
 /// How write_sound_file stores the samples.
 struct SoundWriting {

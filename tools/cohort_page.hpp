@@ -1,0 +1,20 @@
+// STUDY/report.html: the cohort page of a study, from its database.
+#pragma once
+
+#include <filesystem>
+
+#include "study_db.hpp"
+
+namespace bcg::tools {
+
+/// Writes `dir`/report.html (whole or not at all) from the study in `db`:
+/// every recording, and per subject the trends of its templates' features
+/// and its grand-average template; links each recording's report under
+/// `dir`/reports/ when there is one.
+void write_cohort_page(const std::filesystem::path& dir, const StudyDatabase& db);
+
+/// Where a recording's own report goes under STUDY/reports/: its manifest
+/// name with the folders' slashes turned to "__" (one folder per recording).
+std::filesystem::path recording_report_dir(const std::filesystem::path& reports_dir, const std::string& file);
+
+}  // namespace bcg::tools
