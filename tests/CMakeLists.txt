@@ -34,6 +34,9 @@ foreach(source ${BCG_TEST_SOURCES})
   if(name STREQUAL "test_batch_cli")  # reads and tampers with the study's database directly
     target_link_libraries(${name} PRIVATE SQLite::SQLite3)
   endif()
+  if(name STREQUAL "test_manifest")  # the manifest reader is tools/' own code
+    target_link_libraries(${name} PRIVATE bcg_tool_parts)
+  endif()
   if(name STREQUAL "test_compare_report")
     target_link_libraries(${name} PRIVATE PNG::PNG)
   endif()

@@ -16,8 +16,10 @@
 #include "bcg/compare/sources.hpp"
 #include "bcg/error.hpp"
 #include "bcg/model/circuit.hpp"
+#include "batch_run.hpp"
 #include "commands.hpp"
 #include "dsp_config.hpp"
+#include "manifest.hpp"
 #include "model_options.hpp"
 #include "reference_file.hpp"
 #include "study.hpp"
@@ -272,6 +274,17 @@ Outcome study_folder(std::string_view bytes) {
   });
 }
 
+// bcg batch MANIFEST.csv: the manifest, then each row's settings (as the
+// study would process it; rows of peak times are left out, since their
+// file of peaks would be read from wherever the input points).
+Outcome manifest(std::string_view bytes) {
+  return refused_on_error([&] {
+    tools::Manifest m = tools::parse_manifest(bytes, scratch_dir() / "manifest.csv");
+    std::erase_if(m.rows, [](const tools::ManifestRow& row) { return row.ref_kind == "peaks"; });
+    (void)tools::recording_jobs(m, tools::BatchSettings{});
+  });
+}
+
 constexpr EntryPoint all[] = {
     {"csv", csv},
     {"labchart_text", labchart_text},
@@ -289,6 +302,7 @@ constexpr EntryPoint all[] = {
     {"peak_times", peak_times},
     {"study", study_folder},
     {"two_files", two_files},
+    {"manifest", manifest},
 };
 
 }  // namespace
