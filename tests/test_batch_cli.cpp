@@ -286,7 +286,9 @@ TEST_F(Batch, ResumingAFinishedStudyRedoesNothing) {
   fs::copy_file(s / "study.sqlite", copy / "study.sqlite");
   const auto other = run_bcg({"batch", manifest().string(), "--out", copy.string(), "--epoch-s", "60", "--resume"});
   ASSERT_EQ(other.exit_code, 0) << other.err;
-  EXPECT_NE(other.out.find("(9 processed now, 0 already"), std::string::npos) << other.out;
+  EXPECT_NE(other.out.find("(9 processed now, 9 of them again as their file or settings changed, 0 already"),
+            std::string::npos)
+      << other.out;
   EXPECT_EQ(count_in(copy / "study.sqlite", "SELECT COUNT(*) FROM epochs"), 6u * 3);
 }
 
@@ -392,6 +394,56 @@ TEST_F(Batch, AStudyStoppedBySigtermThenResumedHoldsTheRowsOfAnUninterruptedOne)
             std::string::npos)
       << read_text(dir() / "long-cut.log");
   EXPECT_EQ(all_rows(cut), all_rows(whole));
+}
+
+TEST_F(Batch, CompareFitAndReportsGiveWhatBcgReportAndBcgFitGiveForEachRecording) {
+  if (bcg::built_with_address_sanitizer) GTEST_SKIP() << "fits are too slow under AddressSanitizer";
+  const fs::path data = dir() / "data";
+  // One recording with its mass, one whose sidecar gives none.
+  auto sidecar = nlohmann::json::parse(read_text(data / "s02/night1.flac.json"));
+  sidecar.erase("mass_kg");
+  fs::create_directories(data / "nomass");
+  fs::copy_file(data / "s02/night1.flac", data / "nomass/night1.flac", fs::copy_options::overwrite_existing);
+  write_text(data / "nomass/night1.flac.json", sidecar.dump());
+  write_text(data / "model.csv", "file,subject,session\ns01/night1.flac,s01,night1\nnomass/night1.flac,s04,night1\n");
+  const fs::path s = dir() / "model-study";
+  const auto run = run_bcg({"batch", (data / "model.csv").string(), "--out", s.string(), "--compare", "--fit", "qL",
+                            "--reports"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("1 ok, 1 failed"), std::string::npos) << run.out;
+  const auto recordings = parse_csv(exported(s, "recordings"));
+  ASSERT_EQ(recordings.size(), 2u);
+  EXPECT_NE(recordings[1].at("reason").find("no subject mass"), std::string::npos) << recordings[1].at("reason");
+
+  const fs::path report = dir() / "model-report";
+  ASSERT_EQ(run_bcg({"report", (data / "s01/night1.flac").string(), "--out", report.string()}).exit_code, 0);
+  const auto comparison = nlohmann::json::parse(read_text(report / "comparison.json"));
+  const auto compared = parse_csv(exported(s, "comparisons"));
+  ASSERT_EQ(compared.size(), 1u);
+  EXPECT_EQ(compared[0].at("by_shape"), "0");
+  EXPECT_NEAR(1000 * std::stod(compared[0].at("shift_s")), comparison["shift_ms"].get<double>(), 1e-9);
+  for (const char* signal : {"fA", "fV", "fD"})
+    for (const char* metric : {"correlation", "rmse", "amplitude_ratio"})
+      EXPECT_NEAR(std::stod(compared[0].at(std::string(signal) + "_" + metric)),
+                  comparison[signal][metric].get<double>(), 1e-9 * std::abs(comparison[signal][metric].get<double>()))
+          << signal << " " << metric;
+
+  const fs::path fitted = dir() / "model-fit";
+  const auto fit_run = run_bcg({"fit", (data / "s01/night1.flac").string(), "--params", "qL", "--out", fitted.string()});
+  ASSERT_EQ(fit_run.exit_code, 0) << fit_run.err;
+  const auto fit = nlohmann::json::parse(read_text(fitted / "fit.json"));
+  const auto fits = parse_csv(exported(s, "fits"));
+  ASSERT_EQ(fits.size(), 1u);
+  EXPECT_EQ(fits[0].at("parameter"), "qL");
+  EXPECT_NEAR(std::stod(fits[0].at("value")), fit["parameters"]["qL"]["value"].get<double>(), 1e-6);
+  EXPECT_EQ(fits[0].at("converged"), fit["converged"].get<bool>() ? "1" : "0");
+
+  // Its own report, linked from the cohort page; none for the failed one.
+  EXPECT_TRUE(fs::exists(s / "reports" / "s01__night1.flac" / "report.html"));
+  EXPECT_TRUE(fs::exists(s / "reports" / "s01__night1.flac" / "comparison.json"));
+  EXPECT_FALSE(fs::exists(s / "reports" / "nomass__night1.flac"));
+  const std::string page = read_text(s / "report.html");
+  EXPECT_NE(page.find("href=\"reports/s01__night1.flac/report.html\""), std::string::npos);
 }
 
 struct Refusal {

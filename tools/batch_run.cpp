@@ -11,7 +11,9 @@
 #include "bcg/error.hpp"
 #include "fit_outputs.hpp"
 #include "model_options.hpp"
+#include "output_dir.hpp"
 #include "process_run.hpp"
+#include "report_run.hpp"
 
 namespace bcg::tools {
 namespace {
@@ -279,6 +281,16 @@ const SimulatedSide& ModelCycles::get(const dsp::BandpassConfig& band, double cy
   return cycle.get();  // the map keeps the shared state alive
 }
 
+std::filesystem::path recording_report_dir(const std::filesystem::path& reports_dir, const std::string& file) {
+  std::string name;
+  for (const auto& part : std::filesystem::path(file).lexically_normal().relative_path()) {
+    const std::string p = part.string();
+    if (p.empty() || p == ".") continue;
+    name += (name.empty() ? "" : "__") + (p == ".." ? std::string("up") : p);
+  }
+  return reports_dir / name;
+}
+
 RecordingRows process_recording(const RecordingJob& job, const BatchSettings& settings, ModelCycles& cycles) {
   RecordingRows rows(job.row.file);
   std::vector<std::pair<std::string_view, Value>> recording = {
@@ -293,12 +305,23 @@ RecordingRows process_recording(const RecordingJob& job, const BatchSettings& se
       {"software_version", std::string(BCG_VERSION)}};
   std::string reason;
   try {
-    auto processed = read_and_process(job.row.path, job.read, job.config, job.row.ref_path);
+    const bool report = !settings.reports_dir.empty();
+    dsp::PipelineConfig config = job.config;
+    config.keep_waveforms = report;  // the report draws every kept beat
+    auto processed = read_and_process(job.row.path, job.read, config, job.row.ref_path, std::nullopt, report);
     const acquisition::Recording& file = processed.acc_file();
     const dsp::TemplateResult& r = processed.result;
     std::optional<double> mass = job.row.mass_kg;
     if (!mass && file.metadata.subject_mass_kg) mass = file.metadata.subject_mass_kg;
     add_results(rows, job, r, mass, settings, cycles);
+    if (report) {
+      StagedOutput out(recording_report_dir(settings.reports_dir, job.row.file), /*force=*/true);
+      ReportRequest request;
+      request.mass_kg = mass;
+      request.mass_option = "a mass_kg in the manifest";
+      write_report_folder(out.path(), job.row.path, processed, config, job.dsp_settings, request);
+      out.commit();
+    }
     const ProcessInput input = process_input(job.row.path, file, job.config, job.dsp_settings,
                                              processed.two_files ? &*processed.two_files : nullptr);
     std::size_t kept = 0;

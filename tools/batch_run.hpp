@@ -69,9 +69,15 @@ class ModelCycles {
   std::map<std::string, std::shared_future<SimulatedSide>> cycles_;
 };
 
+/// Where a recording's own report goes under STUDY/reports/: its manifest
+/// name with each folder's slash (and any "..") made part of one folder name.
+std::filesystem::path recording_report_dir(const std::filesystem::path& reports_dir, const std::string& file);
+
 /// Reads and processes the recording into its rows in every table. A
 /// recording that cannot be read or processed is a row of status `failed`
 /// with the reason `bcg process` would print; nothing about it throws.
+/// With settings.reports_dir, its report folder is written there too (as
+/// `bcg report` writes it); a report that cannot be made fails the recording.
 RecordingRows process_recording(const RecordingJob& job, const BatchSettings& settings, ModelCycles& cycles);
 
 }  // namespace bcg::tools

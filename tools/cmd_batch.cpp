@@ -143,7 +143,7 @@ void run_batch(const BatchArgs& args) {
   std::optional<StudyDatabase> db;
   std::vector<std::size_t> pending;
   std::set<std::string> files;  // this run's share of the manifest
-  std::size_t already = 0;
+  std::size_t already = 0, changed = 0;
   if (ranks.rank() == 0) {
     try {
       manifest_text = read_text_file(args.manifest);
@@ -173,7 +173,7 @@ void run_batch(const BatchArgs& args) {
         files.insert(jobs[i].row.file);
         const auto it = done.find(jobs[i].row.file);
         if (it != done.end() && it->second == current_key(jobs[i])) ++already;
-        else pending.push_back(i);
+        else pending.push_back(i), changed += it != done.end();
       }
     } catch (const Error& e) {
       ranks.agree(e.exit_code());
@@ -208,8 +208,9 @@ void run_batch(const BatchArgs& args) {
   progress.reset();
   const Tally t = tally(*db, &files);
   // COHORT if (!shard.given) write_cohort_page(study_dir, *db);
-  std::printf("%s: %zu ok, %zu failed (%zu processed now, %zu already in the study)\n", db_path.c_str(), t.ok,
-              t.failed, pending.size(), already);
+  std::printf("%s: %zu ok, %zu failed (%zu processed now", db_path.c_str(), t.ok, t.failed, pending.size());
+  if (changed) std::printf(", %zu of them again as their file or settings changed", changed);
+  std::printf(", %zu already in the study)\n", already);
 }
 
 // bcg batch merge STUDY: the shards into STUDY/study.sqlite, built beside it

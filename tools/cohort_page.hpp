@@ -13,8 +13,4 @@ namespace bcg::tools {
 /// `dir`/reports/ when there is one.
 void write_cohort_page(const std::filesystem::path& dir, const StudyDatabase& db);
 
-/// Where a recording's own report goes under STUDY/reports/: its manifest
-/// name with the folders' slashes turned to "__" (one folder per recording).
-std::filesystem::path recording_report_dir(const std::filesystem::path& reports_dir, const std::string& file);
-
 }  // namespace bcg::tools

@@ -4,6 +4,7 @@
 
 #include <bit>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <set>
 
@@ -27,19 +28,18 @@ std::vector<StudyColumn> epoch_columns() {
       {"template_beats", "INTEGER", "waveforms the window's template averages (its own rules); 0: no template"},
       {"note", "TEXT", "why the window has no template"},
   };
-  static const char* const waves[] = {"I", "J", "K", "L", "M", "N"};
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n;
-    for (const char* w : waves) n.push_back(std::string(w) + "_t_s"), n.push_back(std::string(w) + "_amp");
-    return n;
+  static const std::vector<std::string> names = {"I_t_s", "I_amp", "J_t_s", "J_amp", "K_t_s", "K_amp",
+                                                 "L_t_s", "L_amp", "M_t_s", "M_amp", "N_t_s", "N_amp"};
+  static const std::vector<std::string> docs = [] {
+    std::vector<std::string> d = {
+        "the I wave's time in the template's cycle [s], aligned to the model's cycle as bcg compare aligns it; "
+        "NULL when the wave is absent",
+        "the template's acceleration at the I wave, in recordings.unit (f_A = mass x this)"};
+    for (const char* w : {"J", "K", "L", "M", "N"})
+      d.push_back(std::string("the same for ") + w), d.push_back(std::string("the same for ") + w);
+    return d;
   }();
-  for (std::size_t w = 0; w < 6; ++w) {
-    c.push_back({names[2 * w].c_str(), "REAL",
-                 "the wave's time in the template's cycle [s], once aligned to the model's cycle as bcg compare "
-                 "aligns it; NULL when the wave is absent"});
-    c.push_back({names[2 * w + 1].c_str(), "REAL",
-                 "the template's acceleration at the wave, in recordings.unit (f_A = mass x this)"});
-  }
+  for (std::size_t k = 0; k < names.size(); ++k) c.push_back({names[k].c_str(), "REAL", docs[k].c_str()});
   c.push_back({"JK_amp", "REAL", "J minus K, in recordings.unit"});
   return c;
 }
@@ -86,8 +86,8 @@ std::vector<StudyTable> make_tables() {
         {"idx", "INTEGER NOT NULL", "0-based, in time order"},
         {"start_s", "REAL", "from one reference peak [s]"},
         {"end_s", "REAL", "to the next [s]"},
-        {"status", "TEXT", "kept, or the first rule that dropped it (too_short, too_long, missing, clipped, "
-                           "amplitude, low_correlation, large_lag)"},
+        {"status", "TEXT", "kept, or the first rule that dropped it: too_short, too_long, missing, clipped, "
+                           "amplitude, low_correlation or large_lag"},
         {"correlation", "REAL", "peak normalised cross-correlation with the median waveform"},
         {"lag_s", "REAL", "the lag of that peak [s]"},
         {"j_s", "REAL", "its J-wave's time [s] (reference kind none only)"}},
@@ -111,8 +111,8 @@ std::vector<StudyTable> make_tables() {
       {"comparisons",
        "With --compare: the whole template against the built-in model's cycle, as bcg compare measures it.",
        {{"file", "TEXT NOT NULL", "the recording"},
-        {"by_shape", "INTEGER NOT NULL", "1: no mass or no calibration, so f_A is the template's own signal and "
-                                         "the rmse is in its unit"},
+        {"by_shape", "INTEGER NOT NULL", "1: a template in unknown units, compared by shape (its f_A is the "
+                                         "template itself, the rmse in its unit)"},
         {"shift_s", "REAL", "the measured cycle starts this much after the model's [s]"},
         {"fA_correlation", "REAL", "Pearson, after the shift"},
         {"fA_rmse", "REAL", "[dyne]"},
@@ -236,7 +236,16 @@ const StudyTable* study_table(std::string_view name) {
 std::string study_schema_sql() {
   std::string sql = "-- bcg study, schema version " + std::to_string(study_schema_version) + "\n";
   for (const auto& t : study_tables()) {
-    sql += "\n-- " + std::string(t.doc) + "\nCREATE TABLE " + t.name + " (\n";
+    sql += "\n";
+    // The table's description on comment lines of at most about 100 characters.
+    std::string line;
+    for (std::size_t at = 0, end; at < std::string_view(t.doc).size(); at = end + 1) {
+      const std::string_view doc(t.doc);
+      end = std::min(doc.find(' ', at), doc.size());
+      if (!line.empty() && line.size() + (end - at) > 100) sql += "--" + line + "\n", line.clear();
+      line += " " + std::string(doc.substr(at, end - at));
+    }
+    sql += "--" + line + "\nCREATE TABLE " + std::string(t.name) + " (\n";
     for (const auto& c : t.columns) {
       sql += "  " + std::string(c.name) + " " + c.type + ",";
       if (*c.doc) sql += "  -- " + std::string(c.doc);
