@@ -446,6 +446,45 @@ TEST_F(Batch, CompareFitAndReportsGiveWhatBcgReportAndBcgFitGiveForEachRecording
   EXPECT_NE(page.find("href=\"reports/s01__night1.flac/report.html\""), std::string::npos);
 }
 
+// The bundled recordings, each with its own settings in its row, give what
+// bcg process gives with the same settings as options.
+TEST(BatchReal, EachRowsSettingsReachItsRecordingAsBcgProcessOptionsDo) {
+  const fs::path samples = fs::path(BCG_SOURCE_DIR) / "samples";
+  ScratchDir dir;
+  write_text(dir / "manifest.csv",
+             "file,subject,session,acc,ref,ref_kind,ref_file,time_unit\n" +
+                 (samples / "dorsoventral-left-1.mat").string() + ",pvdf,1,bcg,ecg,ecg,,\n" +
+                 (samples / "senssmarttech/10_18-12-33_acc.csv").string() + ",sst,1,az,carotid_880nm,pulse," +
+                 (samples / "senssmarttech/10_18-12-33_ppg.csv").string() + ",ms\n" +
+                 (samples / "synthetic-10min.flac").string() + ",synth,1,,,,,\n");
+  const auto run = run_bcg({"batch", (dir / "manifest.csv").string(), "--out", (dir / "study").string(),
+                            "--resample-irregular"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("3 ok, 0 failed"), std::string::npos) << run.out;
+  const auto rows = parse_csv(exported(dir / "study", "recordings"));
+  ASSERT_EQ(rows.size(), 3u);
+  const std::vector<std::vector<std::string>> options = {
+      {"--acc", "bcg", "--ref", "ecg", "--ref-kind", "ecg"},
+      {"--acc", "az", "--ref", "carotid_880nm", "--ref-kind", "pulse", "--time-unit", "ms", "--ref-file",
+       (samples / "senssmarttech/10_18-12-33_ppg.csv").string(), "--resample-irregular"},
+      {}};
+  for (std::size_t i = 0; i < 3; ++i) {
+    SCOPED_TRACE(rows[i].at("file"));
+    std::vector<std::string> args{"process", rows[i].at("file"), "--out", (dir / ("p" + std::to_string(i))).string()};
+    args.insert(args.end(), options[i].begin(), options[i].end());
+    const auto p = run_bcg(args);
+    ASSERT_EQ(p.exit_code, 0) << p.err;
+    const auto summary = nlohmann::json::parse(read_text(dir / ("p" + std::to_string(i)) / "summary.json"));
+    EXPECT_EQ(rows[i].at("status"), "ok");
+    EXPECT_EQ(rows[i].at("sha256"), summary["input"]["sha256"].get<std::string>());
+    EXPECT_EQ(std::stoul(rows[i].at("beats_detected")), summary["beats"]["detected"].get<std::size_t>());
+    EXPECT_EQ(std::stoul(rows[i].at("beats_kept")), summary["beats"]["kept"].get<std::size_t>());
+    EXPECT_DOUBLE_EQ(std::stod(rows[i].at("heart_rate_bpm")), summary["heart_rate_bpm"].get<double>());
+    EXPECT_EQ(rows[i].at("reference_kind"), summary["reference"]["kind"].get<std::string>());
+  }
+  EXPECT_NE(rows[1].at("ref_sha256"), "");
+}
+
 struct Refusal {
   const char* name;
   std::string manifest;

@@ -38,8 +38,9 @@ std::optional<std::string> sha256_if_readable(const std::filesystem::path& path)
 }
 
 // The reading options of a row, as `bcg process --channels --fs --time-unit` takes them.
-acquisition::ReadOptions read_options(const ManifestRow& row, const std::string& where) {
+acquisition::ReadOptions read_options(const ManifestRow& row, bool resample_irregular, const std::string& where) {
   acquisition::ReadOptions options;
+  options.resample_irregular = resample_irregular;
   options.fs_hz = row.fs_hz;
   options.time_unit = row.time_unit;
   for (const auto& name : split_commas(row.channels)) options.channel_names.push_back(name);
@@ -213,8 +214,8 @@ void add_results(RecordingRows& rows, const RecordingJob& job, const dsp::Templa
 }  // namespace
 
 std::string BatchSettings::key_text() const {
-  std::string text = "[study]\ncompare = " + std::string(compare ? "true" : "false") + "\nfit = \"" + fit_params + "\"\n";
-  return text;
+  return "[study]\ncompare = " + std::string(compare ? "true" : "false") + "\nfit = \"" + fit_params +
+         "\"\nresample_irregular = " + (resample_irregular ? "true" : "false") + "\n";
 }
 
 std::vector<RecordingJob> recording_jobs(const Manifest& manifest, const BatchSettings& settings) {
@@ -240,7 +241,7 @@ std::vector<RecordingJob> recording_jobs(const Manifest& manifest, const BatchSe
     options.ref_file = row.ref_path.string();
     try {
       job.config = options.pipeline_config(job.dsp_settings);
-      job.read = read_options(row, where);
+      job.read = read_options(row, settings.resample_irregular, where);
     } catch (const Error& e) {
       // A row's settings are the manifest's: its line is where to mend them.
       fail_data(where, e.where() + ": " + e.found(), e.expected());

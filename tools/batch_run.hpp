@@ -30,6 +30,7 @@ struct BatchSettings {
   std::string config_file;         ///< --config: a [dsp] table
   std::vector<std::string> sets;   ///< --set dsp.KEY=VALUE
   std::optional<double> epoch_s;   ///< --epoch-s
+  bool resample_irregular = false; ///< --resample-irregular
   bool compare = false;            ///< --compare: the comparisons table
   std::string fit_params;          ///< --fit NAME,...: the fits table; empty: none
   std::filesystem::path reports_dir;  ///< --reports: each recording's report.html under it; empty: none

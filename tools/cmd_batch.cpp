@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 struct BatchArgs {
   std::string manifest, out, shard;
   int threads = 0;
-  bool resume = false, schema = false, compare = false, reports = false;
+  bool resume = false, schema = false, compare = false, reports = false, resample_irregular = false;
   std::string config_file, fit;
   std::optional<double> epoch_s;
   std::vector<std::string> sets;
@@ -110,6 +110,7 @@ BatchSettings settings_of(const BatchArgs& args) {
   s.sets = args.sets;
   s.epoch_s = args.epoch_s;
   s.compare = args.compare;
+  s.resample_irregular = args.resample_irregular;
   s.fit_params = args.fit;
   if (args.reports) s.reports_dir = fs::path(args.out) / "reports";
   return s;
@@ -286,6 +287,8 @@ void add_batch_command(CLI::App& root) {
   cmd->add_option("--config", args->config_file, "TOML file with a [dsp] table (keys as --set)");
   cmd->add_option("--epoch-s", args->epoch_s, "Also one template per window of this many seconds");
   cmd->add_option("--set", args->sets, "dsp.KEY=VALUE for every recording");
+  cmd->add_flag("--resample-irregular", args->resample_irregular,
+                "Interpolate an irregular time column onto a regular grid instead of refusing the recording");
   cmd->add_flag("--compare", args->compare, "Also compare each template with the built-in model (table comparisons)");
   cmd->add_option("--fit", args->fit, "Also fit these model parameters to each template, e.g. qL,ELS,ELD (table fits)");
   cmd->add_flag("--reports", args->reports, "Also each recording's report.html under STUDY/reports/, linked from the cohort page");
