@@ -44,4 +44,12 @@ struct RunResult {
 /// Runs build/bin/bcg with `args` (no shell), capturing stdout and stderr.
 RunResult run_bcg(const std::vector<std::string>& args);
 
+/// Runs `command` through the shell, its stdout and stderr together in `out`.
+RunResult run_shell(const std::string& command);
+
+/// Chromium's path, when it is installed (Debian package chromium), to read pages as a user's browser would.
+std::optional<std::string> chromium();
+/// Flags for a headless Chromium that reaches no network and keeps its profile in `profile`.
+std::string chromium_flags(const std::filesystem::path& profile);
+
 }  // namespace bcg::test

@@ -14,29 +14,11 @@
 #include "support.hpp"
 
 namespace fs = std::filesystem;
+using bcg::test::chromium;
+using bcg::test::chromium_flags;
+using bcg::test::run_shell;
 
 namespace {
-
-std::optional<std::string> chromium() {
-  for (const char* candidate : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
-    if (fs::exists(candidate)) return std::string(candidate);
-  return std::nullopt;
-}
-
-struct Capture {
-  int exit_code;
-  std::string output;
-};
-
-Capture run_shell(const std::string& command) {
-  Capture c{-1, {}};
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return c;
-  char buffer[4096];
-  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) c.output.append(buffer, n);
-  c.exit_code = ::pclose(pipe);
-  return c;
-}
 
 // Fraction of pixels that are not (near) white, read with libpng.
 double inked_fraction(const fs::path& png_path) {
@@ -50,11 +32,6 @@ double inked_fraction(const fs::path& png_path) {
   for (std::size_t i = 0; i + 2 < pixels.size(); i += 3)
     if (pixels[i] < 235 || pixels[i + 1] < 235 || pixels[i + 2] < 235) ++inked;
   return double(inked) / double(pixels.size() / 3);
-}
-
-std::string chromium_flags(const fs::path& profile) {
-  return " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking"
-         " --disable-component-update --disable-sync --user-data-dir=" + profile.string();
 }
 
 }  // namespace
@@ -140,8 +117,8 @@ TEST_F(Report, RendersInHeadlessChromiumWithoutConsoleErrors) {
   const auto run = run_shell("timeout 120 " + *browser + chromium_flags(profile.path() / "profile") +
                              " --enable-logging=stderr --v=0 --window-size=1100,5000 --screenshot=" + shot.string() +
                              " " + url);
-  ASSERT_TRUE(fs::exists(shot)) << run.output;
-  EXPECT_EQ(run.output.find(":CONSOLE"), std::string::npos) << run.output;
+  ASSERT_TRUE(fs::exists(shot)) << run.out;
+  EXPECT_EQ(run.out.find(":CONSOLE"), std::string::npos) << run.out;
   const double inked = inked_fraction(shot);
   EXPECT_GT(inked, 0.02) << "the page looks blank";
 
@@ -149,7 +126,7 @@ TEST_F(Report, RendersInHeadlessChromiumWithoutConsoleErrors) {
                              " --dump-dom " + url);
   for (const char* heading : {"Recording", "Beats", "Template", "Model versus measurement", "Simulator", "Epochs",
                               "Provenance"})
-    EXPECT_NE(dom.output.find(std::string(">") + heading + "</h2>"), std::string::npos) << heading;
+    EXPECT_NE(dom.out.find(std::string(">") + heading + "</h2>"), std::string::npos) << heading;
 }
 
 TEST_F(Report, ComparesTheSynthesisWithTheModelThatMadeIt) {

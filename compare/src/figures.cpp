@@ -75,7 +75,7 @@ std::string plot_clause(const fs::path& data, const Series& s) {
   c << quoted(data.string());
   switch (s.style) {
     case Series::Style::line: c << " using 1:2 with lines"; break;
-    case Series::Style::points: c << " using 1:2 with points pt 7 ps 0.35"; break;
+    case Series::Style::points: c << " using 1:2 with points pt 7 ps " << s.point_size; break;
     case Series::Style::band: c << " using 1:2:3 with filledcurves fs transparent solid 0.25 noborder"; break;
     case Series::Style::boxes: c << " using 1:2 with boxes fs solid 0.6 noborder"; break;
   }

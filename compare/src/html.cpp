@@ -28,7 +28,8 @@ std::string number(double v, const char* format) {
   return buffer;
 }
 
-std::string table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+std::string table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
+                  const std::vector<std::string>& row_classes) {
   std::ostringstream t;
   t << "<table>";
   // A table of name-value pairs has no header row.
@@ -38,9 +39,10 @@ std::string table(const std::vector<std::string>& header, const std::vector<std:
     t << "</tr></thead>";
   }
   t << "<tbody>";
-  for (const auto& row : rows) {
-    t << "<tr>";
-    for (const auto& cell : row) t << "<td>" << cell << "</td>";
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    const bool classed = r < row_classes.size() && !row_classes[r].empty();
+    t << (classed ? "<tr class=\"" + escape(row_classes[r]) + "\">" : std::string("<tr>"));
+    for (const auto& cell : rows[r]) t << "<td>" << cell << "</td>";
     t << "</tr>";
   }
   t << "</tbody></table>\n";
@@ -57,6 +59,8 @@ thead th { background: #f3f3f3; }
 figure { margin: 1em 0; } figure svg { width: 100%; height: auto; }
 pre { background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em; }
 .warn { background: #fff4e0; border-left: 4px solid #E69F00; padding: 0.5em 0.8em; }
+tr.failed td { background: #fde4e4; color: #8a1c1c; } tr.failed td:first-child { border-left: 4px solid #D55E00; }
+.figure-grid { display: grid; grid-template-columns: repeat(auto-fit, minmax(420px, 1fr)); gap: 0 1em; }
 nav a { margin-right: 1em; }
 )css";
 

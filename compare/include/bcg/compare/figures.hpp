@@ -22,6 +22,7 @@ struct Series {
   Style style = Style::line;
   std::string color = "#1f77b4";
   double width = 1.5;
+  double point_size = 0.35;     ///< points only: gnuplot's point size
 };
 
 struct Label {
