@@ -71,7 +71,8 @@ struct GrandAverage {
 /// The subject is the first's. Throws bcg::Error (usage) for no templates or an empty one.
 GrandAverage grand_average(const std::vector<const CohortReport::Template*>& templates);
 
-/// The whole page. Throws bcg::Error if gnuplot fails, or for a report link that is not relative.
+/// The whole page; a template without samples is left out. Throws bcg::Error if gnuplot fails, or for a
+/// report link that is not relative.
 std::string cohort_report_html(const CohortReport& report);
 
 }  // namespace bcg::compare
