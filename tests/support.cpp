@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <random>
@@ -96,6 +97,27 @@ int run_program(const std::vector<std::string>& args, const fs::path& log) {
   if (posix_spawn(&pid, storage[0].c_str(), &actions, nullptr, argv.data(), environ) == 0) waitpid(pid, &status, 0);
   posix_spawn_file_actions_destroy(&actions);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+RunResult run_shell(const std::string& command) {
+  RunResult result;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return result;
+  char buffer[4096];
+  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) result.out.append(buffer, n);
+  result.exit_code = ::pclose(pipe);
+  return result;
+}
+
+std::optional<std::string> chromium() {
+  for (const char* candidate : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
+    if (fs::exists(candidate)) return std::string(candidate);
+  return std::nullopt;
+}
+
+std::string chromium_flags(const fs::path& profile) {
+  return " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking"
+         " --disable-component-update --disable-sync --user-data-dir=" + profile.string();
 }
 
 }  // namespace bcg::test

@@ -51,4 +51,12 @@ std::optional<std::string> on_path(const std::string& program);
 /// `log`; its exit code, -1 when it did not exit.
 int run_program(const std::vector<std::string>& args, const std::filesystem::path& log);
 
+/// Runs `command` through the shell, its stdout and stderr together in `out`.
+RunResult run_shell(const std::string& command);
+
+/// Chromium's path, when it is installed (Debian package chromium), to read pages as a user's browser would.
+std::optional<std::string> chromium();
+/// Flags for a headless Chromium that reaches no network and keeps its profile in `profile`.
+std::string chromium_flags(const std::filesystem::path& profile);
+
 }  // namespace bcg::test

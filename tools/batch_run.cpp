@@ -320,6 +320,7 @@ RecordingRows process_recording(const RecordingJob& job, const BatchSettings& se
       ReportRequest request;
       request.mass_kg = mass;
       request.mass_option = "a mass_kg in the manifest";
+      request.command_line = settings.command_line;
       write_report_folder(out.path(), job.row.path, processed, config, job.dsp_settings, request);
       out.commit();
     }

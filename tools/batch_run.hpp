@@ -34,6 +34,7 @@ struct BatchSettings {
   bool compare = false;            ///< --compare: the comparisons table
   std::string fit_params;          ///< --fit NAME,...: the fits table; empty: none
   std::filesystem::path reports_dir;  ///< --reports: each recording's report.html under it; empty: none
+  std::string command_line;        ///< the study's, for the reports' provenance
 
   /// What of these enters every recording's key besides its [dsp] table.
   std::string key_text() const;

@@ -113,6 +113,7 @@ BatchSettings settings_of(const BatchArgs& args) {
   s.resample_irregular = args.resample_irregular;
   s.fit_params = args.fit;
   if (args.reports) s.reports_dir = fs::path(args.out) / "reports";
+  s.command_line = command_line();
   return s;
 }
 
@@ -208,7 +209,7 @@ void run_batch(const BatchArgs& args) {
   if (ranks.rank() != 0) return;
   progress.reset();
   const Tally t = tally(*db, &files);
-  // COHORT if (!shard.given) write_cohort_page(study_dir, *db);
+  if (!shard.given) write_cohort_page(study_dir, *db);
   std::printf("%s: %zu ok, %zu failed (%zu processed now", db_path.c_str(), t.ok, t.failed, pending.size());
   if (changed) std::printf(", %zu of them again as their file or settings changed", changed);
   std::printf(", %zu already in the study)\n", already);
@@ -264,7 +265,7 @@ void run_merge(const std::string& study) {
   db.reset();
   finish_uninterrupted(staging, [&] { fs::rename(staging, target); });
   const StudyDatabase study_db = StudyDatabase::open(target, false);
-  // COHORT write_cohort_page(dir, study_db);
+  write_cohort_page(dir, study_db);
   std::printf("%s: %zu shards merged; %zu ok, %zu failed", target.c_str(), shards.size(), t.ok, t.failed);
   if (expected > t.ok + t.failed) std::printf("; %zu recordings of the manifest in no shard yet", expected - t.ok - t.failed);
   std::printf("\n");

@@ -58,6 +58,7 @@ void run_report(ReportArgs args) {
   request.mass_kg = args.mass_kg;
   request.fit = fit_settings;
   request.fit_signals = split_commas(args.fit_signals);
+  request.command_line = command_line();
   write_report_folder(out.path(), input, processed, config, settings, request);
   out.commit();
   std::printf("report: %s\n", (std::filesystem::path(args.out) / "report.html").c_str());

@@ -3,7 +3,6 @@
 #include "bcg/compare/report.hpp"
 #include "bcg/compare/sources.hpp"
 #include "bcg/error.hpp"
-#include "commands.hpp"
 #include "fit_outputs.hpp"
 #include "model_options.hpp"
 #include "reference_file.hpp"
@@ -98,7 +97,7 @@ void write_report_folder(const std::filesystem::path& dir, const std::filesystem
   in.circuit = &side.circuit;
   in.simulation = &*side.simulation;
   in.comparison = &comparison;
-  in.provenance = {BCG_VERSION, command_line(), recording.sha256,
+  in.provenance = {BCG_VERSION, request.command_line, recording.sha256,
                    settings.to_toml(config) + "\n" + read_text_file(dir / "parameters.toml")};
   compare::FitReport fit_report;
   if (fit) {

@@ -21,6 +21,7 @@ struct ReportRequest {
   std::string mass_option = "--mass-kg";    ///< what to name when a calibrated template has no mass
   std::optional<compare::FitConfig> fit;    ///< --fit: the Fit section
   std::vector<std::string> fit_signals = {"fA"};
+  std::string command_line;                 ///< for the page's provenance
 };
 
 /// Writes every file of `bcg report` into `dir` for `processed` (read with
