@@ -295,3 +295,33 @@ TEST(CohortReportPage, RefusesReportLinksThatLeaveTheStudy) {
   EXPECT_NE(bcg::compare::cohort_report_html(r).find("href=\"./a:b/report.html\""), std::string::npos);
 }
 
+
+namespace {
+
+// One night of `epochs` 30 s epochs whose heart rate drifts from 55 to 65 bpm.
+CohortReport night_of(std::size_t epochs) {
+  CohortReport r;
+  r.recordings.push_back({"night.flac", "S", "N1", "ok", "", 30.0 * double(epochs), 60, 8000, 7600, ""});
+  r.features.push_back(features("night.flac", "S", "N1", -1, 0, 60));
+  for (std::size_t e = 0; e < epochs; ++e) {
+    auto f = features("night.flac", "S", "N1", int(e), 30.0 * double(e), 55 + 10 * double(e) / double(epochs));
+    f.end_s = f.start_s + 30;
+    r.features.push_back(f);
+  }
+  r.templates.push_back({"night.flac", "S", "N1", 0.001, std::vector<double>(800, 0.0)});
+  r.templates.back().acc[100] = 1;
+  return r;
+}
+
+}  // namespace
+
+TEST(CohortReportPage, DrawsANightOfAThousandEpochsAsFortyMediansOfRunsOfThem) {
+  // An 8-hour night of 30 s epochs is 960 points per trend: the page grows with the points drawn, so a night of
+  // 1000 or 4000 epochs must make the page of one of 40.
+  const std::size_t forty = bcg::compare::cohort_report_html(night_of(40)).size();
+  const std::size_t thousand = bcg::compare::cohort_report_html(night_of(1000)).size();
+  const std::size_t four_thousand = bcg::compare::cohort_report_html(night_of(4000)).size();
+  EXPECT_LT(double(thousand), 1.1 * double(forty));
+  EXPECT_LT(double(four_thousand), 1.1 * double(forty));
+  EXPECT_GT(double(thousand), 0.9 * double(forty));
+}

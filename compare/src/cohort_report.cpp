@@ -24,6 +24,8 @@ constexpr const char* whole_colour = "#0072B2";
 constexpr const char* epoch_colour = "#E69F00";
 constexpr const char* recording_colour = "#8c8c8c";
 constexpr std::size_t wave_J = 1;
+// At most this many epoch points per recording; more epochs are drawn as medians of consecutive runs of them.
+constexpr std::size_t max_epoch_points = 40;
 // An epoch's point lies this far either side of its session's tick, by its place in the night.
 constexpr double slot_half_width = 0.35;
 // A recording's own template drawn through at most this many samples: thirty subjects of ten nights stay a
@@ -158,6 +160,7 @@ Figure trend_figure(const Subject& s, const Trend& trend, const std::map<std::st
   Series epochs{"", {}, {}, {}, Series::Style::points, epoch_colour, 1.0, 0.45};
   Series whole{"", {}, {}, {}, Series::Style::points, whole_colour, 1.0, 1.0};
   std::vector<std::pair<double, double>> whole_points;
+  std::map<std::string, std::vector<std::pair<double, double>>> nights;  // epoch points, per recording
   for (const Features* f : s.features) {
     const double y = trend.value(*f) * trend.scale;
     if (!std::isfinite(y)) continue;
@@ -170,7 +173,23 @@ Figure trend_figure(const Subject& s, const Trend& trend, const std::map<std::st
     const auto night = last_end.find(f->file + '\n' + f->session);
     if (night != last_end.end() && night->second > 0 && std::isfinite(f->start_s))
       x += slot_half_width * (2 * std::clamp(f->start_s / night->second, 0.0, 1.0) - 1);
-    epochs.x.push_back(x), epochs.y.push_back(y);
+    nights[f->file + '\n' + f->session].emplace_back(x, y);
+  }
+  for (auto& [night, points] : nights) {
+    // A night of 30 s epochs has a thousand: drawn as medians of runs of
+    // consecutive epochs, the drift reads the same and the page stays small.
+    std::sort(points.begin(), points.end());
+    const std::size_t runs = std::min(points.size(), max_epoch_points);
+    for (std::size_t r = 0; r < runs; ++r) {
+      const std::size_t from = r * points.size() / runs, to = (r + 1) * points.size() / runs;
+      std::vector<double> ys;
+      double x = 0;
+      for (std::size_t k = from; k < to; ++k) ys.push_back(points[k].second), x += points[k].first;
+      std::nth_element(ys.begin(), ys.begin() + std::ptrdiff_t(ys.size() / 2), ys.end());
+      double y = ys[ys.size() / 2];
+      if (ys.size() % 2 == 0) y = (y + *std::max_element(ys.begin(), ys.begin() + std::ptrdiff_t(ys.size() / 2))) / 2;
+      epochs.x.push_back(x / double(to - from)), epochs.y.push_back(y);
+    }
   }
   std::stable_sort(whole_points.begin(), whole_points.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -376,7 +395,9 @@ std::string cohort_report_html(const CohortReport& r) {
   } else {
     html << "<p>Per subject, the features of the templates over its sessions, in the order they first appear in "
             "the manifest. Large dots joined by a line: the whole recording; small dots: each epoch, spread over "
-            "its session's slot from the start of the night (left) to its end (right). Then the subject's "
+            "its session's slot from the start of the night (left) to its end (right); a night of more than "
+         << max_epoch_points << " epochs shows the medians of " << max_epoch_points
+         << " runs of consecutive epochs. Then the subject's "
             "templates (grey), their mean with equal weight per recording and the &plusmn;1 SD band across "
             "recordings.</p>\n"
          << subjects_table(subjects);
