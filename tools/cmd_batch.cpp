@@ -31,10 +31,8 @@ namespace fs = std::filesystem;
 struct BatchArgs {
   std::string manifest, out, shard;
   int threads = 0;
-  bool resume = false, schema = false, compare = false, reports = false, resample_irregular = false;
-  std::string config_file, fit;
-  std::optional<double> epoch_s;
-  std::vector<std::string> sets;
+  bool resume = false, schema = false, reports = false;
+  BatchSettings settings;  // what every recording is processed with
   std::string merge_study;
 };
 
@@ -104,19 +102,6 @@ Tally tally(const StudyDatabase& db, const std::set<std::string>* files) {
   return t;
 }
 
-BatchSettings settings_of(const BatchArgs& args) {
-  BatchSettings s;
-  s.config_file = args.config_file;
-  s.sets = args.sets;
-  s.epoch_s = args.epoch_s;
-  s.compare = args.compare;
-  s.resample_irregular = args.resample_irregular;
-  s.fit_params = args.fit;
-  if (args.reports) s.reports_dir = fs::path(args.out) / "reports";
-  s.command_line = command_line();
-  return s;
-}
-
 void run_batch(const BatchArgs& args) {
   if (args.schema) {
     std::fputs(study_schema_sql().c_str(), stdout);
@@ -127,15 +112,17 @@ void run_batch(const BatchArgs& args) {
   if (args.out.empty()) fail_usage("bcg batch", "no --out", "--out STUDY, the study's folder");
   const Shard shard = parse_shard(args.shard);
   if (args.threads < 0) fail_usage("--threads", std::to_string(args.threads), "0 (every core) or more");
-  if (!args.fit.empty()) {  // a usage error now, not one per recording
-    const compare::FitConfig fit = fit_config("--fit", args.fit, {}, 8, 60, 1);
+  if (!args.settings.fit_params.empty()) {  // a usage error now, not one per recording
+    const compare::FitConfig fit = fit_config("--fit", args.settings.fit_params, {}, 8, 60, 1);
     const ModelOptions model;
     const model::Parameters defaults = model.parameters(model.circuit());
     for (const auto& p : fit.parameters)
       if (!defaults.find(p.name))
         fail_usage("--fit", "unknown parameter '" + p.name + "'", "parameters of the circuit (bcg parameters)");
   }
-  const BatchSettings settings = settings_of(args);
+  BatchSettings settings = args.settings;
+  if (args.reports) settings.reports_dir = fs::path(args.out) / "reports";
+  settings.command_line = command_line();
   const fs::path study_dir = args.out;
   const fs::path db_path = shard.given ? study_dir / "shards" / (std::to_string(shard.index) + ".sqlite")
                                        : study_dir / "study.sqlite";
@@ -285,13 +272,13 @@ void add_batch_command(CLI::App& root) {
   cmd->add_option("--shard", args->shard,
                   "I/N: only the manifest's rows I, I+N, I+2N, ... into STUDY/shards/I.sqlite (a Slurm array task); "
                   "`bcg batch merge STUDY` joins them");
-  cmd->add_option("--config", args->config_file, "TOML file with a [dsp] table (keys as --set)");
-  cmd->add_option("--epoch-s", args->epoch_s, "Also one template per window of this many seconds");
-  cmd->add_option("--set", args->sets, "dsp.KEY=VALUE for every recording");
-  cmd->add_flag("--resample-irregular", args->resample_irregular,
+  cmd->add_option("--config", args->settings.config_file, "TOML file with a [dsp] table (keys as --set)");
+  cmd->add_option("--epoch-s", args->settings.epoch_s, "Also one template per window of this many seconds");
+  cmd->add_option("--set", args->settings.sets, "dsp.KEY=VALUE for every recording");
+  cmd->add_flag("--resample-irregular", args->settings.resample_irregular,
                 "Interpolate an irregular time column onto a regular grid instead of refusing the recording");
-  cmd->add_flag("--compare", args->compare, "Also compare each template with the built-in model (table comparisons)");
-  cmd->add_option("--fit", args->fit, "Also fit these model parameters to each template, e.g. qL,ELS,ELD (table fits)");
+  cmd->add_flag("--compare", args->settings.compare, "Also compare each template with the built-in model (table comparisons)");
+  cmd->add_option("--fit", args->settings.fit_params, "Also fit these model parameters to each template, e.g. qL,ELS,ELD (table fits)");
   cmd->add_flag("--reports", args->reports, "Also each recording's report.html under STUDY/reports/, linked from the cohort page");
   cmd->add_flag("--schema", args->schema, "Print the study database's schema (SQL, every column explained) and exit");
   cmd->callback([args, cmd] {

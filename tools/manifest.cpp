@@ -3,10 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <iterator>
 #include <map>
-#include <sstream>
 
 #include "bcg/acquisition.hpp"
 #include "bcg/error.hpp"
@@ -178,15 +176,6 @@ Manifest parse_manifest(std::string_view text, const std::filesystem::path& path
   if (manifest.rows.empty())
     fail_data(path.string(), "a header and no recordings", "one row per recording after the header");
   return manifest;
-}
-
-Manifest read_manifest(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_data(path.string(), "a manifest that cannot be opened", "a readable CSV file, one row per recording");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) fail_data(path.string(), "a read error", "a readable manifest");
-  return parse_manifest(text.str(), path);
 }
 
 }  // namespace bcg::tools

@@ -51,7 +51,4 @@ struct Manifest {
 /// the header's first comma, tab or semicolon.
 Manifest parse_manifest(std::string_view text, const std::filesystem::path& path);
 
-/// The manifest file at `path`.
-Manifest read_manifest(const std::filesystem::path& path);
-
 }  // namespace bcg::tools

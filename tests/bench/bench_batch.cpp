@@ -6,14 +6,9 @@
 // between runs. Counters: recordings_per_s and peak_rss_MB (the child's ru_maxrss).
 //   build/bin/bench_batch --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -21,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
+#include "bench/child_process.hpp"
 
 namespace {
 
@@ -29,32 +24,7 @@ namespace fs = std::filesystem;
 
 constexpr int recordings = 100;
 
-struct Finished {
-  int exit_code = -1;
-  double seconds = 0, peak_rss_mb = 0;
-};
-
-Finished run(std::vector<std::string> args) {
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t quiet;
-  posix_spawn_file_actions_init(&quiet);
-  posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
-  Finished out;
-  const auto start = std::chrono::steady_clock::now();
-  pid_t pid = 0;
-  int status = 0;
-  rusage usage{};
-  if (posix_spawn(&pid, args.front().c_str(), &quiet, nullptr, argv.data(), environ) == 0 &&
-      wait4(pid, &status, 0, &usage) == pid && WIFEXITED(status)) {
-    out.exit_code = WEXITSTATUS(status);
-    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    out.peak_rss_mb = double(usage.ru_maxrss) / 1024.0;  // kB on Linux
-  }
-  posix_spawn_file_actions_destroy(&quiet);
-  return out;
-}
+using bcg::bench::run_child;
 
 struct StudyInputs {
   fs::path dir;
@@ -78,7 +48,7 @@ struct StudyInputs {
       makers.emplace_back([&, t] {
         for (std::size_t k = std::size_t(t); k < missing.size(); k += 2) {
           const std::string seed = missing[k].substr(12, missing[k].size() - 17);  // recordings/rN.flac
-          if (run({BCG_EXECUTABLE, "synth", "--out", (dir / missing[k]).string(), "--minutes", "10", "--seed",
+          if (run_child({BCG_EXECUTABLE, "synth", "--out", (dir / missing[k]).string(), "--minutes", "10", "--seed",
                    std::to_string(100 + std::stoi(seed))}).exit_code != 0)
             ok = false;
         }
@@ -107,7 +77,7 @@ void BM_Batch100Recordings10min(benchmark::State& state) {
   double peak = 0;
   for (auto _ : state) {
     fs::remove_all(study);
-    const auto finished = run({BCG_EXECUTABLE, "batch", (in.dir / "manifest.csv").string(), "--out", study.string(),
+    const auto finished = run_child({BCG_EXECUTABLE, "batch", (in.dir / "manifest.csv").string(), "--out", study.string(),
                                "--threads", std::to_string(state.range(0))});
     if (finished.exit_code != 0) {
       state.SkipWithError("bcg batch failed");

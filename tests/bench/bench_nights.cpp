@@ -6,51 +6,21 @@
 //   build/bin/bench_nights --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 // BCG_BENCH_NIGHTS_DIR=DIR keeps the recordings in DIR between runs.
 #include <benchmark/benchmark.h>
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-extern char** environ;
+#include "bench/child_process.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Finished {
-  int exit_code = -1;
-  double seconds = 0, peak_rss_mb = 0;
-};
-
-Finished run(std::vector<std::string> args) {
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t quiet;
-  posix_spawn_file_actions_init(&quiet);
-  posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
-  Finished out;
-  const auto start = std::chrono::steady_clock::now();
-  pid_t pid = 0;
-  int status = 0;
-  rusage usage{};
-  if (posix_spawn(&pid, args.front().c_str(), &quiet, nullptr, argv.data(), environ) == 0 &&
-      wait4(pid, &status, 0, &usage) == pid && WIFEXITED(status)) {
-    out.exit_code = WEXITSTATUS(status);
-    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    out.peak_rss_mb = double(usage.ru_maxrss) / 1024.0;  // kB on Linux
-  }
-  posix_spawn_file_actions_destroy(&quiet);
-  return out;
-}
+using bcg::bench::run_child;
 
 // The folder of the recordings: BCG_BENCH_NIGHTS_DIR, kept; else a temporary
 // one, made once for all repetitions and removed at exit.
@@ -78,7 +48,7 @@ bool ensure_recording(const fs::path& dir, const std::string& name, std::vector<
   if (fs::exists(dir / name)) return true;
   std::vector<std::string> command = {BCG_EXECUTABLE, "synth", "--out", (dir / name).string()};
   command.insert(command.end(), args.begin(), args.end());
-  return run(command).exit_code == 0;
+  return run_child(command).exit_code == 0;
 }
 
 void process_whole(benchmark::State& state, const std::string& name, const std::vector<std::string>& synth_args) {
@@ -89,7 +59,7 @@ void process_whole(benchmark::State& state, const std::string& name, const std::
   }
   double peak = 0;
   for (auto _ : state) {
-    const auto finished = run({BCG_EXECUTABLE, "process", (dir / name).string(), "--out", (dir / "out").string(),
+    const auto finished = run_child({BCG_EXECUTABLE, "process", (dir / name).string(), "--out", (dir / "out").string(),
                                "--force"});
     if (finished.exit_code != 0) {
       state.SkipWithError("bcg process failed");
