@@ -21,6 +21,7 @@ packages=(
   libeigen3-dev libfftw3-dev libsndfile1-dev libsundials-dev libmatio-dev libedf-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev nettle-dev libboost-dev libceres-dev
   libopenmpi-dev openmpi-bin
+  slurm-wlm munge
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox chromium chromium-driver libpng-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib python3-pandas python3-venv python3-wheel
