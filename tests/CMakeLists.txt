@@ -41,7 +41,14 @@ foreach(source ${BCG_TEST_SOURCES})
     target_link_libraries(${name} PRIVATE bcg_fuzz_entry_points)
     target_compile_definitions(${name} PRIVATE BCG_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz")
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(name STREQUAL "test_batch_slurm")
+    # A Slurm cluster of its own and two studies on two cores: bounded well
+    # below the others' limit, labelled so it can be left out (-LE slurm), and
+    # holding two of ctest's job slots so that nothing heavy runs beside it.
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180 PROCESSORS 2 LABELS slurm)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endforeach()
 
 if(BCG_BUILD_BENCHMARKS)

@@ -5,10 +5,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <csignal>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 extern char** environ;
 
@@ -48,6 +51,13 @@ std::string read_text(const fs::path& path) {
 }
 
 RunResult run_bcg(const std::vector<std::string>& args) {
+  std::vector<std::string> argv{BCG_EXECUTABLE};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return run_program(argv);
+}
+
+RunResult run_program(const std::vector<std::string>& argv, const std::vector<std::string>& environment,
+                      double timeout_s) {
   ScratchDir capture;
   const std::string out_path = (capture / "stdout").string();
   const std::string err_path = (capture / "stderr").string();
@@ -55,21 +65,44 @@ RunResult run_bcg(const std::vector<std::string>& args) {
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<std::string> argv_storage{BCG_EXECUTABLE};
-  argv_storage.insert(argv_storage.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_storage) argv.push_back(a.data());
-  argv.push_back(nullptr);
+  std::vector<std::string> argv_storage = argv;
+  std::vector<char*> argv_pointers;
+  for (auto& a : argv_storage) argv_pointers.push_back(a.data());
+  argv_pointers.push_back(nullptr);
+  std::vector<std::string> environment_storage = environment;
+  std::vector<char*> environment_pointers;
+  for (auto& e : environment_storage) environment_pointers.push_back(e.data());
+  environment_pointers.push_back(nullptr);
   pid_t pid = 0;
   RunResult result;
-  if (posix_spawn(&pid, BCG_EXECUTABLE, &actions, nullptr, argv.data(), environ) == 0) {
+  bool timed_out = false;
+  if (posix_spawnp(&pid, argv_storage.at(0).c_str(), &actions, nullptr, argv_pointers.data(),
+                   environment.empty() ? environ : environment_pointers.data()) == 0) {
     int status = 0;
-    waitpid(pid, &status, 0);
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (timeout_s <= 0) {
+      waitpid(pid, &status, 0);
+    } else {
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+      while (waitpid(pid, &status, WNOHANG) == 0) {
+        if (std::chrono::steady_clock::now() > deadline) {
+          ::kill(pid, SIGKILL);
+          waitpid(pid, &status, 0);
+          timed_out = true;
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+    result.exit_code = timed_out ? -1 : WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
   posix_spawn_file_actions_destroy(&actions);
   result.out = read_text(out_path);
   result.err = read_text(err_path);
+  if (timed_out) {
+    std::ostringstream note;
+    note << "\n" << argv.at(0) << " was killed after " << timeout_s << " s\n";
+    result.err += note.str();
+  }
   return result;
 }
 

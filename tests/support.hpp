@@ -44,4 +44,11 @@ struct RunResult {
 /// Runs build/bin/bcg with `args` (no shell), capturing stdout and stderr.
 RunResult run_bcg(const std::vector<std::string>& args);
 
+/// Runs `argv` (argv[0] looked up on PATH; no shell) with `environment`
+/// ("NAME=value" entries; empty: this process's), capturing stdout and
+/// stderr. Past `timeout_s` (0: none) the program is killed, its exit code
+/// is -1 and `err` ends with a line saying so.
+RunResult run_program(const std::vector<std::string>& argv, const std::vector<std::string>& environment = {},
+                      double timeout_s = 0);
+
 }  // namespace bcg::test

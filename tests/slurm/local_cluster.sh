@@ -18,7 +18,6 @@ usage() { echo "usage: local_cluster.sh start DIR | stop DIR" >&2; exit 2; }
 action=$1
 dir=$2
 
-
 show_logs() {
   local log
   for log in "$dir"/munged.log "$dir"/slurmctld.log "$dir"/slurmd.log "$dir"/*.out; do
@@ -77,7 +76,7 @@ alive() { [ -f "$dir/$1.pid" ] && kill -0 "$(cat "$dir/$1.pid")" 2>/dev/null; }
 
 start() {
   local program
-  for program in munged mungekey slurmctld slurmd sinfo sbatch scancel squeue setsid; do
+  for program in munged mungekey slurmctld slurmd sinfo sbatch scancel squeue setsid timeout; do
     command -v "$program" >/dev/null 2>&1 ||
       cannot_start "$program is not installed (Debian: apt-get install slurm-wlm munge)"
   done
@@ -90,7 +89,7 @@ start() {
   chmod 700 "$dir"
   mkdir -p "$dir/state" "$dir/spool" || cannot_start "cannot write to $dir"
 
-  mungekey --create --keyfile="$dir/munge.key" >"$dir/mungekey.out" 2>&1 ||
+  timeout 10 mungekey --create --keyfile="$dir/munge.key" >"$dir/mungekey.out" 2>&1 ||
     cannot_start "mungekey could not make a key: $(cat "$dir/mungekey.out")"
   chmod 600 "$dir/munge.key"
   launch munged munged --foreground --force --socket="$dir/munge.socket" --key-file="$dir/munge.key" \
@@ -104,7 +103,7 @@ start() {
   [ -S "$dir/munge.socket" ] || cannot_start "munged did not start"
 
   local hardware cpus memory ports
-  hardware=$(slurmd -C 2>/dev/null | head -n 1)
+  hardware=$(timeout 10 slurmd -C 2>/dev/null | head -n 1)
   cpus=$(sed -n 's/.*\bCPUs=\([0-9]*\).*/\1/p' <<<"$hardware")
   memory=$(sed -n 's/.*\bRealMemory=\([0-9]*\).*/\1/p' <<<"$hardware")
   [ -n "$cpus" ] && [ -n "$memory" ] || cannot_start "slurmd -C did not report CPUs and RealMemory: '$hardware'"
@@ -165,8 +164,8 @@ EOF
   launch slurmctld slurmctld -D -i -f "$dir/slurm.conf"
   launch slurmd slurmd -D -N localhost -f "$dir/slurm.conf"
 
-  local state=""
-  for waited in $(seq $((up_within_s * 10))); do
+  local state="" deadline=$((SECONDS + up_within_s))
+  while [ $SECONDS -lt $deadline ]; do
     alive slurmctld || cannot_start "slurmctld stopped while starting"
     alive slurmd || cannot_start "slurmd stopped while starting"
     state=$(timeout 2 sinfo -h -n localhost -o %T 2>/dev/null)
