@@ -34,7 +34,7 @@ const fs::path array_script = source_dir / "samples" / "slurm" / "batch_array.sb
 
 // local_cluster.sh's "cannot start here" (automake's skip code).
 constexpr int cannot_start = 77;
-constexpr double cluster_start_timeout_s = 60;  // the script gives up after 10 s itself
+constexpr double script_timeout_s = 60;  // start and stop: the script's own waits add up to less
 // The two tasks take seconds; sbatch --wait looks at the job at growing
 // intervals, up to half a minute apart, so it may see the end that late.
 constexpr double job_timeout_s = 90;
@@ -65,12 +65,12 @@ class LocalSlurmCluster {
   explicit LocalSlurmCluster(fs::path dir) : dir_(std::move(dir)) {
     const auto began = std::chrono::steady_clock::now();
     start_ = run_program({"bash", cluster_script.string(), "start", dir_.string()}, environment_for_slurm({}),
-                         cluster_start_timeout_s);
+                         script_timeout_s);
     start_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
   }
   ~LocalSlurmCluster() {
     const auto stop = run_program({"bash", cluster_script.string(), "stop", dir_.string()}, environment_for_slurm({}),
-                                  cluster_start_timeout_s);
+                                  script_timeout_s);
     if (stop.exit_code != 0) ADD_FAILURE() << "local_cluster.sh stop: " << described(stop);
   }
   LocalSlurmCluster(const LocalSlurmCluster&) = delete;
@@ -105,6 +105,11 @@ TEST(BatchSlurm, TheArrayJobsMergedShardsAreTheStudyOfOneRun) {
   if (bcg::built_with_address_sanitizer)
     GTEST_SKIP() << "checked in the Release build; the two studies take minutes under AddressSanitizer";
   ScratchDir scratch;
+  LocalSlurmCluster cluster(scratch / "cluster");
+  if (cluster.start().exit_code == cannot_start) GTEST_SKIP() << cluster.start().err;
+  ASSERT_EQ(cluster.start().exit_code, 0) << "local_cluster.sh start: " << described(cluster.start());
+  std::cout << "the cluster came up in " << cluster.start_seconds() << " s\n";
+
   // Three recordings of one and two minutes, each of its own seed.
   const fs::path recordings = scratch / "recordings";
   fs::create_directories(recordings);
@@ -119,11 +124,6 @@ TEST(BatchSlurm, TheArrayJobsMergedShardsAreTheStudyOfOneRun) {
   }
   const fs::path manifest = recordings / "manifest.csv";
   write_text(manifest, manifest_text);
-
-  LocalSlurmCluster cluster(scratch / "cluster");
-  if (cluster.start().exit_code == cannot_start) GTEST_SKIP() << cluster.start().err;
-  ASSERT_EQ(cluster.start().exit_code, 0) << "local_cluster.sh start: " << described(cluster.start());
-  std::cout << "the cluster came up in " << cluster.start_seconds() << " s\n";
 
   // The sample script as a lab would submit it, its array cut to two tasks of one core each.
   const fs::path sharded = scratch / "sharded";

@@ -9,6 +9,9 @@
 # Uses Debian 12's slurm-wlm and munge; needs neither systemd nor the system's /run/munge.
 set -uo pipefail
 
+# The daemons are in /usr/sbin, which a normal user's PATH often lacks.
+export PATH="$PATH:/usr/sbin:/sbin"
+
 readonly cannot_run=77
 readonly up_within_s=10     # the cluster comes up in about a second
 readonly down_within_s=10
