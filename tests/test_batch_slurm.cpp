@@ -5,6 +5,8 @@
 // cannot start (the reason is in the skip message).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -64,8 +66,9 @@ class LocalSlurmCluster {
  public:
   explicit LocalSlurmCluster(fs::path dir) : dir_(std::move(dir)) {
     const auto began = std::chrono::steady_clock::now();
-    start_ = run_program({"bash", cluster_script.string(), "start", dir_.string()}, environment_for_slurm({}),
-                         script_timeout_s);
+    // This process as the owner: a test killed for its time leaves no cluster behind.
+    start_ = run_program({"bash", cluster_script.string(), "start", dir_.string(), std::to_string(::getpid())},
+                         environment_for_slurm({}), script_timeout_s);
     start_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
   }
   ~LocalSlurmCluster() {

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # A one-node Slurm cluster on localhost, everything in one folder:
-#   local_cluster.sh start DIR   munge key, munged, slurm.conf, slurmctld and slurmd, all in DIR;
-#                                returns once sinfo shows the node idle
+#   local_cluster.sh start DIR [OWNER_PID]
+#                                munge key, munged, slurm.conf, slurmctld and slurmd, all in DIR;
+#                                returns once sinfo shows the node idle. With OWNER_PID the cluster
+#                                also stops by itself once that process has ended (a test killed
+#                                for its time leaves nothing running).
 #   local_cluster.sh stop DIR    cancels its jobs and ends every process start began (by its pid files)
 # Clients talk to it with SLURM_CONF=DIR/slurm.conf (start prints that line).
 # Exit codes: 0 done; 77 the cluster cannot start here (a program missing, not permitted, no free
@@ -16,10 +19,17 @@ readonly cannot_run=77
 readonly up_within_s=10     # the cluster comes up in about a second
 readonly down_within_s=10
 
-usage() { echo "usage: local_cluster.sh start DIR | stop DIR" >&2; exit 2; }
-[ $# -eq 2 ] || usage
+usage() { echo "usage: local_cluster.sh start DIR [OWNER_PID] | stop DIR" >&2; exit 2; }
+[ $# -ge 2 ] || usage
 action=$1
 dir=$2
+owner=${3:-}
+case "$action:$#:$owner" in
+  start:2:|stop:2:) ;;
+  start:3:*[!0-9]*) usage ;;
+  start:3:*) ;;
+  *) usage ;;
+esac
 
 show_logs() {
   local log
@@ -34,7 +44,7 @@ show_logs() {
 cannot_start() {
   echo "local_cluster: the cluster cannot start here: $*" >&2
   show_logs
-  "$0" stop "$dir" >/dev/null 2>&1
+  bash "$0" stop "$dir" >/dev/null 2>&1
   exit "$cannot_run"
 }
 
@@ -176,6 +186,13 @@ EOF
     sleep 0.1
   done
   [ "$state" = idle ] || cannot_start "the node is not idle after ${up_within_s} s (sinfo: '${state:-no answer}')"
+  if [ -n "$owner" ]; then
+    # Started before the others' name is in its environment, so that stop does not end it too.
+    env -u SLURM_CONF -u SLURM_CLUSTER_NAME setsid bash -c \
+      'while kill -0 "$1" 2>/dev/null; do sleep 1; done; exec bash "$2" stop "$3"' \
+      watch "$owner" "$0" "$dir" >/dev/null 2>&1 </dev/null &
+    echo $! >"$dir/watcher.pid"
+  fi
   echo "SLURM_CONF=$dir/slurm.conf"
 }
 
@@ -238,6 +255,9 @@ stop() {
       sleep 0.1
     done
   fi
+  # The watcher of the owner, unless this is it.
+  if [ -f "$dir/watcher.pid" ] && [ "$(cat "$dir/watcher.pid")" != $$ ]; then end_daemons watcher; fi
+  rm -f "$dir/watcher.pid"
   # Slurm's daemons together, then munged, which they use until they end.
   end_daemons slurmd slurmctld
   end_daemons munged
