@@ -107,8 +107,7 @@ start() {
   chmod 600 "$dir/munge.key"
   launch munged munged --foreground --force --socket="$dir/munge.socket" --key-file="$dir/munge.key" \
     --log-file="$dir/munged.log" --pid-file="$dir/munged.pid.own" --seed-file="$dir/munged.seed"
-  local waited
-  for waited in $(seq 50); do
+  for _ in $(seq 50); do
     [ -S "$dir/munge.socket" ] && break
     alive munged || break
     sleep 0.1
@@ -119,7 +118,7 @@ start() {
   hardware=$(timeout 10 slurmd -C 2>/dev/null | head -n 1)
   cpus=$(sed -n 's/.*\bCPUs=\([0-9]*\).*/\1/p' <<<"$hardware")
   memory=$(sed -n 's/.*\bRealMemory=\([0-9]*\).*/\1/p' <<<"$hardware")
-  [ -n "$cpus" ] && [ -n "$memory" ] || cannot_start "slurmd -C did not report CPUs and RealMemory: '$hardware'"
+  { [ -n "$cpus" ] && [ -n "$memory" ]; } || cannot_start "slurmd -C did not report CPUs and RealMemory: '$hardware'"
   # The topology as slurmd -C reports it (Boards, sockets, cores, threads), under the name localhost.
   local topology
   topology=$(grep -o '\b\(Boards\|SocketsPerBoard\|CoresPerSocket\|ThreadsPerCore\)=[0-9]*' <<<"$hardware" | tr '\n' ' ')
@@ -187,7 +186,8 @@ EOF
   done
   [ "$state" = idle ] || cannot_start "the node is not idle after ${up_within_s} s (sinfo: '${state:-no answer}')"
   if [ -n "$owner" ]; then
-    # Started before the others' name is in its environment, so that stop does not end it too.
+    # Without the cluster's name in its environment: stop does not take it for a job of the cluster.
+    # shellcheck disable=SC2016  # the watcher's own arguments
     env -u SLURM_CONF -u SLURM_CLUSTER_NAME setsid bash -c \
       'while kill -0 "$1" 2>/dev/null; do sleep 1; done; exec bash "$2" stop "$3"' \
       watch "$owner" "$0" "$dir" >/dev/null 2>&1 </dev/null &
@@ -227,14 +227,14 @@ processes_of_cluster() {
 
 # Sends TERM to the daemons named, waits for them, and KILLs whoever is still there.
 end_daemons() {
-  local name pid pids=() waited running
+  local name pid pids=() running
   for name in "$@"; do
     [ -f "$dir/$name.pid" ] && pids+=("$(cat "$dir/$name.pid")")
     rm -f "$dir/$name.pid"
   done
   [ ${#pids[@]} -gt 0 ] || return 0
   kill -TERM "${pids[@]}" 2>/dev/null
-  for waited in $(seq $((down_within_s * 10))); do
+  for _ in $(seq $((down_within_s * 10))); do
     running=0
     for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && running=1; done
     [ $running = 0 ] && break
@@ -246,11 +246,10 @@ end_daemons() {
 stop() {
   [ -d "$dir" ] || return 0
   dir=$(cd "$dir" && pwd)
-  local waited
   if alive slurmctld; then
     export SLURM_CONF="$dir/slurm.conf"
     timeout 5 scancel --quiet --full --user="$(id -un)" 2>/dev/null
-    for waited in $(seq $((down_within_s * 10))); do
+    for _ in $(seq $((down_within_s * 10))); do
       [ -z "$(timeout 2 squeue -h -o %i -t PENDING,CONFIGURING,RUNNING,SUSPENDED,COMPLETING 2>/dev/null)" ] && break
       sleep 0.1
     done
@@ -262,13 +261,13 @@ stop() {
   end_daemons slurmd slurmctld
   end_daemons munged
   # What the daemons left: job steps and jobs still running.
-  local left
-  left=$(processes_of_cluster)
-  if [ -n "$left" ]; then
-    kill -TERM $left 2>/dev/null
+  local left=()
+  mapfile -t left < <(processes_of_cluster)
+  if [ ${#left[@]} -gt 0 ]; then
+    kill -TERM "${left[@]}" 2>/dev/null
     sleep 1
-    left=$(processes_of_cluster)
-    [ -n "$left" ] && kill -KILL $left 2>/dev/null
+    mapfile -t left < <(processes_of_cluster)
+    [ ${#left[@]} -gt 0 ] && kill -KILL "${left[@]}" 2>/dev/null
   fi
   # The next start may use the folder again.
   rm -f "$dir/slurm.conf" "$dir/cluster_name"
