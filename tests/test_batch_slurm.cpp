@@ -16,7 +16,6 @@
 #include <utility>
 #include <vector>
 
-#include "bcg/build.hpp"
 #include "support.hpp"
 
 extern char** environ;
@@ -105,8 +104,6 @@ std::size_t lines_of(const std::string& text) { return std::size_t(std::count(te
 }  // namespace
 
 TEST(BatchSlurm, TheArrayJobsMergedShardsAreTheStudyOfOneRun) {
-  if (bcg::built_with_address_sanitizer)
-    GTEST_SKIP() << "checked in the Release build; the two studies take minutes under AddressSanitizer";
   ScratchDir scratch;
   LocalSlurmCluster cluster(scratch / "cluster");
   if (cluster.start().exit_code == cannot_start) GTEST_SKIP() << cluster.start().err;
