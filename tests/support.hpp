@@ -47,10 +47,6 @@ RunResult run_bcg(const std::vector<std::string>& args);
 /// The program's full path when it is on PATH.
 std::optional<std::string> on_path(const std::string& program);
 
-/// Runs `args` (args[0] a full path; no shell) with stdout and stderr into
-/// `log`; its exit code, -1 when it did not exit.
-int run_program(const std::vector<std::string>& args, const std::filesystem::path& log);
-
 /// Runs `command` through the shell, its stdout and stderr together in `out`.
 RunResult run_shell(const std::string& command);
 
@@ -58,5 +54,12 @@ RunResult run_shell(const std::string& command);
 std::optional<std::string> chromium();
 /// Flags for a headless Chromium that reaches no network and keeps its profile in `profile`.
 std::string chromium_flags(const std::filesystem::path& profile);
+
+/// Runs `argv` (argv[0] looked up on PATH; no shell) with `environment`
+/// ("NAME=value" entries; empty: this process's), capturing stdout and
+/// stderr. Past `timeout_s` (0: none) the program is killed, its exit code
+/// is -1 and `err` ends with a line saying so.
+RunResult run_program(const std::vector<std::string>& argv, const std::vector<std::string>& environment = {},
+                      double timeout_s = 0);
 
 }  // namespace bcg::test

@@ -321,13 +321,12 @@ TEST_F(Batch, ThreadsMpiRanksAndMergedShardsGiveTheSameRows) {
     GTEST_SKIP() << "this bcg was built without MPI: the MPI part skipped";
   const fs::path ranks = dir() / "ranks";
   const std::string suppressions = std::string(BCG_SOURCE_DIR) + "/tests/lsan-openmpi.supp";
-  const int code = run_program({*mpirun, "--oversubscribe", "--allow-run-as-root", "-x",
+  const auto ran = run_program({*mpirun, "--oversubscribe", "--allow-run-as-root", "-x",
                                 "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0", "-x",
                                 "LSAN_OPTIONS=suppressions=" + suppressions, "-np", "2", BCG_EXECUTABLE, "batch",
-                                manifest().string(), "--out", ranks.string(), "--epoch-s", "30", "--threads", "1"},
-                               dir() / "mpirun.log");
-  ASSERT_EQ(code, 0) << read_text(dir() / "mpirun.log");
-  EXPECT_NE(read_text(dir() / "mpirun.log").find("6 ok, 3 failed"), std::string::npos) << read_text(dir() / "mpirun.log");
+                                manifest().string(), "--out", ranks.string(), "--epoch-s", "30", "--threads", "1"});
+  ASSERT_EQ(ran.exit_code, 0) << ran.out << ran.err;
+  EXPECT_NE(ran.out.find("6 ok, 3 failed"), std::string::npos) << ran.out << ran.err;
   EXPECT_EQ(all_rows(ranks), one);
 }
 
@@ -354,7 +353,8 @@ TEST_F(Batch, AStudyStoppedBySigtermThenResumedHoldsTheRowsOfAnUninterruptedOne)
   const fs::path whole = dir() / "long-whole";
   auto args = base;
   args.push_back(whole.string());
-  ASSERT_EQ(run_program(args, dir() / "long-whole.log"), 0) << read_text(dir() / "long-whole.log");
+  const auto uninterrupted = run_program(args);
+  ASSERT_EQ(uninterrupted.exit_code, 0) << uninterrupted.err;
 
   const fs::path cut = dir() / "long-cut";
   const pid_t pid = ::fork();
@@ -389,10 +389,9 @@ TEST_F(Batch, AStudyStoppedBySigtermThenResumedHoldsTheRowsOfAnUninterruptedOne)
   args = base;
   args.push_back(cut.string());
   args.push_back("--resume");
-  ASSERT_EQ(run_program(args, dir() / "long-cut.log"), 0) << read_text(dir() / "long-cut.log");
-  EXPECT_NE(read_text(dir() / "long-cut.log").find("(" + std::to_string(24 - kept) + " processed now"),
-            std::string::npos)
-      << read_text(dir() / "long-cut.log");
+  const auto resumed = run_program(args);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find("(" + std::to_string(24 - kept) + " processed now"), std::string::npos) << resumed.out;
   EXPECT_EQ(all_rows(cut), all_rows(whole));
 }
 

@@ -145,9 +145,9 @@ TEST(SensitivityCli, TwoMpiRanksGiveTheSingleProcessIndices) {
                                 "-np", "2", BCG_EXECUTABLE};
   args = with(args, with(std::vector<std::string>(small_sobol.begin(), small_sobol.end()),
                          {"--threads", "1", "--out", (dir / "ranks").string()}));
-  const int code = run_program(args, dir / "mpirun.log");
-  ASSERT_EQ(code, 0) << read_text(dir / "mpirun.log");
-  EXPECT_NE(read_text(dir / "mpirun.log").find("on 2 ranks"), std::string::npos) << read_text(dir / "mpirun.log");
+  const auto ran = run_program(args);
+  ASSERT_EQ(ran.exit_code, 0) << ran.out << ran.err;
+  EXPECT_NE((ran.out + ran.err).find("on 2 ranks"), std::string::npos) << ran.out << ran.err;
   EXPECT_EQ(read_text(dir / "single" / "indices.csv"), read_text(dir / "ranks" / "indices.csv"));
   EXPECT_EQ(read_text(dir / "single" / "indices.json"), read_text(dir / "ranks" / "indices.json"));
   EXPECT_EQ(lines_of(read_text(dir / "ranks" / "runs.csv")).size(), 1u + 8 * 5);
