@@ -314,6 +314,16 @@ TEST_F(Batch, ThreadsMpiRanksAndMergedShardsGiveTheSameRows) {
   // Merging again changes nothing.
   ASSERT_EQ(run_bcg({"batch", "merge", sharded.string()}).exit_code, 0);
   EXPECT_EQ(all_rows(sharded), one);
+  // A shard of another schema version: refused, the study left as it was.
+  const std::string merged = read_text(sharded / "study.sqlite");
+  fs::copy_file(sharded / "shards" / "1.sqlite", dir() / "shard-1.sqlite");
+  execute(sharded / "shards" / "1.sqlite", "UPDATE schema_version SET version = 2");
+  const auto refused = run_bcg({"batch", "merge", sharded.string()});
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("1.sqlite: found a study of schema version 2"), std::string::npos) << refused.err;
+  EXPECT_EQ(read_text(sharded / "study.sqlite"), merged);
+  EXPECT_FALSE(fs::exists(sharded / ".study.sqlite.merging"));
+  fs::copy_file(dir() / "shard-1.sqlite", sharded / "shards" / "1.sqlite", fs::copy_options::overwrite_existing);
 
   const auto mpirun = on_path("mpirun");
   if (!mpirun) GTEST_SKIP() << "mpirun is not on PATH (Debian openmpi-bin): the MPI part skipped";

@@ -156,12 +156,18 @@ void run_batch(const BatchArgs& args) {
         if (shard.given) db->set_info("shard", args.shard);
       });
       folders.keep();
+      // A recording the study holds is done if its files hash as they did: a
+      // night's gigabytes are hashed on every thread at once.
       const auto done = db->keys();
+      std::vector<std::optional<ProcessingKey>> now(jobs.size());
+      parallel_for(jobs.size(), worker_count(args.threads), [&](std::size_t i) {
+        if (i % shard.count == shard.index && done.count(jobs[i].row.file)) now[i] = current_key(jobs[i]);
+      });
       for (std::size_t i = 0; i < jobs.size(); ++i) {
         if (i % shard.count != shard.index) continue;
         files.insert(jobs[i].row.file);
         const auto it = done.find(jobs[i].row.file);
-        if (it != done.end() && it->second == current_key(jobs[i])) ++already;
+        if (it != done.end() && it->second == now[i]) ++already;
         else pending.push_back(i), changed += it != done.end();
       }
     } catch (const Error& e) {
@@ -246,7 +252,9 @@ void run_merge(const std::string& study) {
     const StudyDatabase shard = StudyDatabase::open(path, false);
     for (const char* key : {"manifest", "manifest_sha256", "recordings", "software_version"})
       if (auto value = shard.info(key)) db->set_info(key, *value);
-    if (auto rows = shard.info("recordings")) expected = std::max<std::size_t>(expected, std::stoul(*rows));
+    std::size_t rows = 0;
+    if (const auto text = shard.info("recordings"); text && std::from_chars(text->data(), text->data() + text->size(), rows).ec == std::errc())
+      expected = std::max(expected, rows);
   }
   const Tally t = tally(*db, nullptr);
   db.reset();
