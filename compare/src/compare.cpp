@@ -173,14 +173,17 @@ Comparison compare(const Cycle& measured, const Cycle& simulated_in, const Compa
   // The measured cycle starting `shift` after the simulated one means its
   // sample i is the simulated sample i + lag; every circular lag is tried (n^2 for n = 800 is
   // cheaper than the FFT's set-up).
-  const auto& m = measured.fA_dyne;
-  const auto& s = out.simulated.fA_dyne;
-  const double mm = mean_of(m), ms = mean_of(s);
+  // Both centred once, and the circular index split into two straight runs
+  // (no modulo in the inner loop): the same products summed in the same order.
+  std::vector<double> m(n), s(n);
+  const double mm = mean_of(measured.fA_dyne), ms = mean_of(out.simulated.fA_dyne);
+  for (std::size_t i = 0; i < n; ++i) m[i] = measured.fA_dyne[i] - mm, s[i] = out.simulated.fA_dyne[i] - ms;
   std::ptrdiff_t best_lag = 0;
   double best = -INFINITY;
   for (std::size_t lag = 0; lag < n; ++lag) {
     double sum = 0;
-    for (std::size_t i = 0; i < n; ++i) sum += (m[i] - mm) * (s[(i + lag) % n] - ms);
+    for (std::size_t i = 0; i < n - lag; ++i) sum += m[i] * s[i + lag];
+    for (std::size_t i = n - lag; i < n; ++i) sum += m[i] * s[i + lag - n];
     if (sum > best) best = sum, best_lag = std::ptrdiff_t(lag);
   }
   if (best_lag > std::ptrdiff_t(n / 2)) best_lag -= std::ptrdiff_t(n);
