@@ -246,24 +246,16 @@ std::string study_schema_sql() {
       line += " " + std::string(doc.substr(at, end - at));
     }
     sql += "--" + line + "\nCREATE TABLE " + std::string(t.name) + " (\n";
-    for (const auto& c : t.columns) {
-      sql += "  " + std::string(c.name) + " " + c.type + ",";
-      if (*c.doc) sql += "  -- " + std::string(c.doc);
+    for (std::size_t c = 0; c < t.columns.size(); ++c) {
+      const bool more = c + 1 < t.columns.size() || t.primary_key;
+      sql += "  " + std::string(t.columns[c].name) + " " + t.columns[c].type + (more ? "," : "");
+      if (*t.columns[c].doc) sql += "  -- " + std::string(t.columns[c].doc);
       sql += "\n";
     }
     if (t.primary_key) sql += "  PRIMARY KEY (" + std::string(t.primary_key) + ")\n";
-    else sql.erase(sql.rfind(','), 1);
     sql += ");\n";
   }
   return sql;
-}
-
-void RecordingRows::add(const std::string& table, std::vector<Value> row) {
-  const StudyTable* t = study_table(table);
-  if (!t || row.size() != t->columns.size())
-    fail_data("study", "a row of " + std::to_string(row.size()) + " values for table " + table,
-              "a row of the table's columns");
-  tables[table].push_back(std::move(row));
 }
 
 void RecordingRows::add(const std::string& table, const std::vector<std::pair<std::string_view, Value>>& named) {

@@ -3,7 +3,7 @@
 //
 //   StudyDatabase db = StudyDatabase::create(dir / "study.sqlite");  // or open(), refusing another version
 //   RecordingRows rows("night1.flac");
-//   rows.add("recordings", {...});  rows.add("beats", {...});
+//   rows.add("recordings", {{"file", file}, {"status", "ok"}, ...});
 //   db.write(rows);                       // one transaction: the recording whole, or not at all
 //
 // Every column is described in study_tables(), which also makes the SQL
@@ -64,9 +64,8 @@ struct RecordingRows {
   std::string file;
   std::map<std::string, std::vector<std::vector<Value>>> tables;
 
-  /// Appends a row to `table`, checking its width against the schema.
-  void add(const std::string& table, std::vector<Value> row);
-  /// The same with each value named by its column; columns left out are NULL.
+  /// Appends a row to `table`, each value named by its column (a name the
+  /// table lacks is an Error); columns left out are NULL.
   void add(const std::string& table, const std::vector<std::pair<std::string_view, Value>>& named);
 };
 
