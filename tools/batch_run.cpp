@@ -204,9 +204,13 @@ void add_results(RecordingRows& rows, const RecordingJob& job, const dsp::Templa
       rows.add("epochs", values);
     }
   }
-  if ((settings.compare || !settings.fit_params.empty()) && r.calibrated && !mass_kg)
+  const char* needs_mass = settings.compare                ? "--compare"
+                           : !settings.fit_params.empty()  ? "--fit"
+                           : !settings.reports_dir.empty() ? "--reports"
+                                                           : nullptr;
+  if (needs_mass && r.calibrated && !mass_kg)
     fail_data(job.row.file, "no subject mass (the manifest's mass_kg is empty and the recording gives none)",
-              std::string("a mass for ") + (settings.compare ? "--compare" : "--fit") + ": f_A = M a");
+              std::string("a mass for ") + needs_mass + ": f_A = M a");
   if (settings.compare) add_comparison(rows, r, mass_kg, model);
   if (!settings.fit_params.empty()) add_fit(rows, r, mass_kg, settings.fit_params, job.config.bandpass);
 }
@@ -319,7 +323,6 @@ RecordingRows process_recording(const RecordingJob& job, const BatchSettings& se
       StagedOutput out(recording_report_dir(settings.reports_dir, job.row.file), /*force=*/true);
       ReportRequest request;
       request.mass_kg = mass;
-      request.mass_option = "a mass_kg in the manifest";
       request.command_line = settings.command_line;
       write_report_folder(out.path(), job.row.path, processed, config, job.dsp_settings, request);
       out.commit();

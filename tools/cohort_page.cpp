@@ -1,6 +1,8 @@
 #include "cohort_page.hpp"
 
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "batch_run.hpp"

@@ -15,7 +15,7 @@ double subject_mass(const ReportRequest& request, const std::filesystem::path& i
   if (request.mass_kg) return *request.mass_kg;
   if (recording.metadata.subject_mass_kg) return *recording.metadata.subject_mass_kg;
   fail_usage(input.string(), "no subject mass in the recording",
-             request.mass_option + " M (f_A = M a; the paper's subject: 78 kg in its methods, 87 kg in its results)");
+             "--mass-kg M (f_A = M a; the paper's subject: 78 kg in its methods, 87 kg in its results)");
 }
 
 // What the Fit section shows, and the model runs behind it.

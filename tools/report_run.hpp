@@ -18,7 +18,6 @@ namespace bcg::tools {
 struct ReportRequest {
   SimulatedSideOptions simulated;           ///< the model side (--circuit, --preset, --set, --fit-heart-rate)
   std::optional<double> mass_kg;            ///< --mass-kg; else the recording's own
-  std::string mass_option = "--mass-kg";    ///< what to name when a calibrated template has no mass
   std::optional<compare::FitConfig> fit;    ///< --fit: the Fit section
   std::vector<std::string> fit_signals = {"fA"};
   std::string command_line;                 ///< for the page's provenance
@@ -26,7 +25,7 @@ struct ReportRequest {
 
 /// Writes every file of `bcg report` into `dir` for `processed` (read with
 /// keep_waveforms and its channel facts). Throws a usage Error naming
-/// request.mass_option when a calibrated template has no mass.
+/// --mass-kg when a calibrated template has no mass.
 void write_report_folder(const std::filesystem::path& dir, const std::filesystem::path& input,
                          const ProcessedRecording& processed, const dsp::PipelineConfig& config,
                          const DspSettings& settings, const ReportRequest& request);
