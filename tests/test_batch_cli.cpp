@@ -190,7 +190,7 @@ TEST_F(Batch, NineRecordingsGiveNineRowsSixOkAndThreeFailedWithTheirReasons) {
     const double truth = true_heart_rate(dir() / "data" / good[i].file);
     EXPECT_NEAR(std::stod(r.at("heart_rate_bpm")), truth, 1.0) << "true " << truth;
     EXPECT_GT(std::stoi(r.at("beats_kept")), 0.7 * std::stod(r.at("duration_s")) / good[i].tc_s);
-    EXPECT_EQ(r.at("software_version"), run_bcg({"--version"}).out.substr(4, r.at("software_version").size()));
+    EXPECT_EQ("bcg " + r.at("software_version") + "\n", run_bcg({"--version"}).out);
   }
   EXPECT_EQ(recordings[6].at("status"), "failed");
   EXPECT_NE(recordings[6].at("reason").find("cut short"), std::string::npos) << recordings[6].at("reason");
@@ -510,6 +510,7 @@ TEST_F(Batch, BadManifestsAreRefusedWithOneMessageAndNothingWritten) {
       {"short row", "file,subject,session\ns01/night1.flac,a\n", 1, "line 2: found 2 cells; expected 3"},
       {"bad mass", "file,mass_kg\ns01/night1.flac,heavy\n", 1, "column mass_kg: found 'heavy'"},
       {"bad reference kind", "file,ref_kind\ns01/night1.flac,ppg\n", 1, "column ref_kind: found 'ppg'"},
+      {"empty channel name", "file,channels\ns01/night1.flac,\"a,,b\"\n", 1, "line 2: found --channels 'a,,b': an empty name"},
       {"empty", "", 1, "an empty manifest"},
   };
   for (const auto& c : cases) {

@@ -9,6 +9,7 @@
 #include "bcg/compare/fit.hpp"
 #include "bcg/compare/sources.hpp"
 #include "bcg/error.hpp"
+#include "commands.hpp"
 #include "fit_outputs.hpp"
 #include "model_options.hpp"
 #include "output_dir.hpp"
@@ -37,16 +38,14 @@ std::optional<std::string> sha256_if_readable(const std::filesystem::path& path)
   }
 }
 
-// The reading options of a row, as `bcg process --channels --fs --time-unit` takes them.
-acquisition::ReadOptions read_options(const ManifestRow& row, bool resample_irregular, const std::string& where) {
-  acquisition::ReadOptions options;
-  options.resample_irregular = resample_irregular;
+// The reading options of a row: `bcg process --channels --fs --time-unit`'s own.
+acquisition::ReadOptions read_options(const ManifestRow& row, bool resample_irregular) {
+  RecordingOptions options;
+  options.channels = row.channels;
   options.fs_hz = row.fs_hz;
   options.time_unit = row.time_unit;
-  for (const auto& name : split_commas(row.channels)) options.channel_names.push_back(name);
-  if (!row.channels.empty() && options.channel_names.empty())
-    fail_data(where + ", column channels", "'" + row.channels + "'", "channel names separated by commas");
-  return options;
+  options.resample_irregular = resample_irregular;
+  return options.read_options();
 }
 
 // The waves of a template as `bcg compare` finds them: the template by
@@ -245,7 +244,7 @@ std::vector<RecordingJob> recording_jobs(const Manifest& manifest, const BatchSe
     options.ref_file = row.ref_path.string();
     try {
       job.config = options.pipeline_config(job.dsp_settings);
-      job.read = read_options(row, settings.resample_irregular, where);
+      job.read = read_options(row, settings.resample_irregular);
     } catch (const Error& e) {
       // A row's settings are the manifest's: its line is where to mend them.
       fail_data(where, e.where() + ": " + e.found(), e.expected());
